@@ -1,0 +1,144 @@
+#include "vtkFaceLinkedGrid.h"
+
+#include "vtkFaceLinkedStructureArrays.h"
+
+#include "vtkCellData.h"
+#include "vtkFieldData.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkObjectFactory.h"
+#include "vtkPointData.h"
+#include "vtkUnstructuredGrid.h"
+
+#include <sstream>
+
+vtkStandardNewMacro(vtkFaceLinkedGrid);
+
+namespace fla = vtkFaceLinkedStructureArrays;
+
+vtkFaceLinkedGrid::vtkFaceLinkedGrid() = default;
+vtkFaceLinkedGrid::~vtkFaceLinkedGrid() = default;
+
+const char* vtkFaceLinkedGrid::GetStatisticName(int i)
+{
+  return i >= 0 && i < fla::NumberOfStatistics ? fla::StatisticNames[i] : nullptr;
+}
+
+int vtkFaceLinkedGrid::GetNumberOfStatistics()
+{
+  return fla::NumberOfStatistics;
+}
+
+int vtkFaceLinkedGrid::RequestData(
+  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  vtkUnstructuredGrid* input = vtkUnstructuredGrid::GetData(inputVector[0], 0);
+  vtkUnstructuredGrid* output = vtkUnstructuredGrid::GetData(outputVector, 0);
+  this->BuildSucceeded = false;
+  this->LastError.clear();
+  if (input == nullptr || output == nullptr)
+  {
+    return 0;
+  }
+
+  this->UpdateProgress(0.0);
+  const std::vector<double> points = fla::PointsAsDouble(input);
+  facelinked::CellFaces cells;
+  vtkIdType unsupported = 0;
+  fla::ExtractCellFaces(input, points, cells, unsupported);
+  if (unsupported > 0)
+  {
+    vtkWarningMacro(<< unsupported
+                    << " cells are not linear 3D cells (2D, quadratic, ...) and were skipped.");
+  }
+  this->UpdateProgress(0.2);
+
+  facelinked::FaceLinkedStructure structure;
+  const facelinked::BuildResult result = facelinked::BuildFaceLinkedStructure(
+    cells, structure, [this](double f) { this->UpdateProgress(0.2 + 0.7 * f); });
+  if (!result.Warnings.empty())
+  {
+    std::ostringstream msg;
+    msg << result.Stats.SkippedCells << " 3D cells were skipped:";
+    for (const std::string& w : result.Warnings)
+    {
+      msg << "\n  " << w;
+    }
+    if (result.Stats.SkippedCells > static_cast<std::int64_t>(result.Warnings.size()))
+    {
+      msg << "\n  ...";
+    }
+    vtkWarningMacro(<< msg.str());
+  }
+
+  const facelinked::Statistics& st = result.Stats;
+  this->NumberOfCells = st.Cells;
+  this->NumberOfSkippedCells = st.SkippedCells + unsupported;
+  this->NumberOfFaces = st.Faces;
+  this->NumberOfBoundaryFaces = st.BoundaryFaces;
+  this->MinimumFacesPerCell = st.MinFacesPerCell;
+  this->AverageFacesPerCell = st.AverageFacesPerCell;
+  this->MaximumFacesPerCell = st.MaxFacesPerCell;
+  this->MaximumVerticesPerFace = st.MaxVerticesPerFace;
+  this->MaximumFaceNonPlanarity = st.MaxFaceNonPlanarity;
+  this->NumberOfNonConvexCells = st.NonConvexCells;
+  this->NumberOfNonManifoldFaces = st.NonManifoldFaces;
+  this->BytesPerFace = st.BytesPerFace;
+  this->BuildTime = st.BuildSeconds;
+
+  if (!result.Ok)
+  {
+    std::ostringstream msg;
+    for (const std::string& e : result.Errors)
+    {
+      msg << e << "\n";
+    }
+    this->LastError = result.Errors.empty() ? "build failed" : result.Errors.front();
+    vtkErrorMacro(<< "cannot build the face-linked structure: " << msg.str());
+    output->Initialize();
+    return 1;
+  }
+  if (st.NonConvexCells > 0)
+  {
+    vtkWarningMacro(<< st.NonConvexCells
+                    << " cells are not convex; rays through them may be wrong.");
+  }
+
+  output->ShallowCopy(input);
+  // The structure's arrays are new; the input's field data is shared, so
+  // give the output a field data of its own first.
+  vtkNew<vtkFieldData> fd;
+  fd->PassData(input->GetFieldData());
+  for (const char* name : { fla::PlanesName, fla::LinksName, fla::FlagsName, fla::VertexOffsetsName,
+         fla::VertexIdsName, fla::CellsName, fla::OriginName, fla::FingerprintName,
+         fla::StatisticsName })
+  {
+    fd->RemoveArray(name);
+  }
+  unsigned long long fingerprint[3];
+  fla::Fingerprint(output, fingerprint);
+  fla::Store(structure, st, fingerprint, fd);
+  output->SetFieldData(fd);
+  this->BuildSucceeded = true;
+  this->UpdateProgress(1.0);
+  return 1;
+}
+
+void vtkFaceLinkedGrid::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "BuildSucceeded: " << this->BuildSucceeded << "\n";
+  os << indent << "NumberOfCells: " << this->NumberOfCells << "\n";
+  os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";
+  os << indent << "NumberOfFaces: " << this->NumberOfFaces << "\n";
+  os << indent << "NumberOfBoundaryFaces: " << this->NumberOfBoundaryFaces << "\n";
+  os << indent << "FacesPerCell (min/avg/max): " << this->MinimumFacesPerCell << " / "
+     << this->AverageFacesPerCell << " / " << this->MaximumFacesPerCell << "\n";
+  os << indent << "MaximumVerticesPerFace: " << this->MaximumVerticesPerFace << "\n";
+  os << indent << "MaximumFaceNonPlanarity: " << this->MaximumFaceNonPlanarity << "\n";
+  os << indent << "NumberOfNonConvexCells: " << this->NumberOfNonConvexCells << "\n";
+  os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";
+  os << indent << "BytesPerFace: " << this->BytesPerFace << "\n";
+  os << indent << "BuildTime: " << this->BuildTime << " s\n";
+  os << indent << "LastError: " << this->LastError << "\n";
+}

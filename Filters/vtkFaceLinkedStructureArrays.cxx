@@ -1,0 +1,458 @@
+// vtkFaceLinkedStructureArrays.cxx: see the header.
+#include "vtkFaceLinkedStructureArrays.h"
+
+#include "vtkCellArray.h"
+#include "vtkCellType.h"
+#include "vtkDataArray.h"
+#include "vtkDoubleArray.h"
+#include "vtkFieldData.h"
+#include "vtkIdTypeArray.h"
+#include "vtkNew.h"
+#include "vtkPoints.h"
+#include "vtkTypeUInt32Array.h"
+#include "vtkTypeUInt64Array.h"
+#include "vtkUnsignedCharArray.h"
+#include "vtkUnstructuredGrid.h"
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <sstream>
+
+namespace vtkFaceLinkedStructureArrays
+{
+
+const char* const PlanesName = "FaceLinked.Planes";
+const char* const LinksName = "FaceLinked.Links";
+const char* const FlagsName = "FaceLinked.Flags";
+const char* const VertexOffsetsName = "FaceLinked.VertexOffsets";
+const char* const VertexIdsName = "FaceLinked.VertexIds";
+const char* const CellsName = "FaceLinked.Cells";
+const char* const OriginName = "FaceLinked.Origin";
+const char* const FingerprintName = "FaceLinked.Fingerprint";
+const char* const StatisticsName = "FaceLinked.Statistics";
+const char* const StatisticNames[] = { "Cells", "SkippedCells", "Faces", "BoundaryFaces",
+  "MinFacesPerCell", "AverageFacesPerCell", "MaxFacesPerCell", "MaxVerticesPerFace",
+  "MaxFaceNonPlanarity", "NonConvexCells", "NonManifoldFaces", "BytesPerFace",
+  "BuildSeconds" };
+const int NumberOfStatistics = 13;
+
+namespace
+{
+
+// Face tables of the fixed-topology cells, in VTK's point order. Winding is
+// irrelevant: the builder orients planes with the cell centroid.
+const vtkIdType TetraFaces[] = { 3, 0, 1, 3, 3, 1, 2, 3, 3, 2, 0, 3, 3, 0, 2, 1, -1 };
+const vtkIdType HexFaces[] = { 4, 0, 4, 7, 3, 4, 1, 2, 6, 5, 4, 0, 1, 5, 4, 4, 3, 7, 6, 2, 4, 0,
+  3, 2, 1, 4, 4, 5, 6, 7, -1 };
+// Voxel points are in x-fastest lattice order, not hexahedron order.
+const vtkIdType VoxelFaces[] = { 4, 0, 2, 6, 4, 4, 1, 5, 7, 3, 4, 0, 4, 5, 1, 4, 2, 3, 7, 6, 4,
+  0, 1, 3, 2, 4, 4, 6, 7, 5, -1 };
+const vtkIdType WedgeFaces[] = { 3, 0, 1, 2, 3, 3, 5, 4, 4, 0, 3, 4, 1, 4, 1, 4, 5, 2, 4, 2, 5,
+  3, 0, -1 };
+const vtkIdType PyramidFaces[] = { 4, 0, 3, 2, 1, 3, 0, 1, 4, 3, 1, 2, 4, 3, 2, 3, 4, 3, 3, 0, 4,
+  -1 };
+
+void AddTable(facelinked::CellFaces& cells, const vtkIdType* table, const vtkIdType* pts)
+{
+  std::int64_t ids[16];
+  for (const vtkIdType* t = table; *t > 0; t += *t + 1)
+  {
+    for (vtkIdType k = 0; k < *t; ++k)
+    {
+      ids[k] = pts[t[k + 1]];
+    }
+    cells.AddFace(ids, *t);
+  }
+}
+
+// An n-gonal prism: bottom 0..n-1, top n..2n-1.
+void AddPrism(facelinked::CellFaces& cells, int n, const vtkIdType* pts)
+{
+  std::int64_t ids[8];
+  for (int k = 0; k < n; ++k)
+  {
+    ids[k] = pts[n - 1 - k];
+  }
+  cells.AddFace(ids, n);
+  for (int k = 0; k < n; ++k)
+  {
+    ids[k] = pts[n + k];
+  }
+  cells.AddFace(ids, n);
+  for (int k = 0; k < n; ++k)
+  {
+    const int k1 = (k + 1) % n;
+    const std::int64_t quad[4] = { pts[k], pts[k1], pts[n + k1], pts[n + k] };
+    cells.AddFace(quad, 4);
+  }
+}
+
+std::uint64_t HashBytes(std::uint64_t h, const void* data, std::size_t n)
+{
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    h ^= p[i];
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::uint64_t HashArray(std::uint64_t h, vtkDataArray* a)
+{
+  if (a == nullptr)
+  {
+    return HashBytes(h, "none", 4);
+  }
+  const std::size_t bytes = static_cast<std::size_t>(a->GetNumberOfValues()) *
+    static_cast<std::size_t>(a->GetDataTypeSize());
+  return HashBytes(h, a->GetVoidPointer(0), bytes);
+}
+
+template <typename ArrayT>
+ArrayT* Get(vtkFieldData* fd, const char* name, int comps, vtkIdType tuples, std::string& why)
+{
+  vtkAbstractArray* a = fd ? fd->GetAbstractArray(name) : nullptr;
+  if (a == nullptr)
+  {
+    why = std::string("no ") + name + " array";
+    return nullptr;
+  }
+  ArrayT* typed = ArrayT::FastDownCast(a);
+  if (typed == nullptr)
+  {
+    why = std::string(name) + " has type " + a->GetDataTypeAsString() + ", expected " +
+      ArrayT::New()->GetDataTypeAsString();
+    return nullptr;
+  }
+  if (typed->GetNumberOfComponents() != comps || (tuples >= 0 && typed->GetNumberOfTuples() != tuples))
+  {
+    why = std::string(name) + " has the wrong shape";
+    return nullptr;
+  }
+  return typed;
+}
+
+} // namespace
+
+std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid)
+{
+  std::vector<double> pts;
+  vtkPoints* p = grid ? grid->GetPoints() : nullptr;
+  if (p == nullptr)
+  {
+    return pts;
+  }
+  const vtkIdType n = p->GetNumberOfPoints();
+  pts.resize(static_cast<std::size_t>(3 * n));
+  for (vtkIdType i = 0; i < n; ++i)
+  {
+    p->GetPoint(i, &pts[3 * i]);
+  }
+  return pts;
+}
+
+void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
+  facelinked::CellFaces& cells, vtkIdType& unsupported)
+{
+  cells.Clear();
+  cells.Points = points.data();
+  cells.NumberOfPoints = static_cast<std::int64_t>(points.size() / 3);
+  unsupported = 0;
+  const vtkIdType numCells = grid->GetNumberOfCells();
+  std::vector<std::int64_t> ids;
+  for (vtkIdType c = 0; c < numCells; ++c)
+  {
+    const int type = grid->GetCellType(c);
+    vtkIdType npts;
+    const vtkIdType* pts;
+    if (type == VTK_POLYHEDRON)
+    {
+      vtkIdType nfaces;
+      const vtkIdType* stream;
+      grid->GetFaceStream(c, nfaces, stream);
+      if (stream == nullptr || nfaces <= 0)
+      {
+        // No face stream: hand an empty cell to the builder, which names it.
+        cells.BeginCell(c);
+        cells.EndCell();
+        continue;
+      }
+      cells.BeginCell(c);
+      for (vtkIdType f = 0; f < nfaces; ++f)
+      {
+        const vtkIdType n = *stream++;
+        ids.assign(stream, stream + n);
+        cells.AddFace(ids.data(), n);
+        stream += n;
+      }
+      cells.EndCell();
+      continue;
+    }
+    const vtkIdType* table = nullptr;
+    int prism = 0;
+    switch (type)
+    {
+      case VTK_TETRA:
+        table = TetraFaces;
+        break;
+      case VTK_HEXAHEDRON:
+        table = HexFaces;
+        break;
+      case VTK_VOXEL:
+        table = VoxelFaces;
+        break;
+      case VTK_WEDGE:
+        table = WedgeFaces;
+        break;
+      case VTK_PYRAMID:
+        table = PyramidFaces;
+        break;
+      case VTK_PENTAGONAL_PRISM:
+        prism = 5;
+        break;
+      case VTK_HEXAGONAL_PRISM:
+        prism = 6;
+        break;
+      default:
+        ++unsupported;
+        continue;
+    }
+    grid->GetCellPoints(c, npts, pts);
+    cells.BeginCell(c);
+    if (table)
+    {
+      AddTable(cells, table, pts);
+    }
+    else
+    {
+      AddPrism(cells, prism, pts);
+    }
+    cells.EndCell();
+  }
+}
+
+void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3])
+{
+  std::uint64_t h = 1469598103934665603ull;
+  vtkPoints* p = grid->GetPoints();
+  h = HashArray(h, p ? p->GetData() : nullptr);
+  vtkCellArray* ca = grid->GetCells();
+  h = HashArray(h, ca ? ca->GetOffsetsArray() : nullptr);
+  h = HashArray(h, ca ? ca->GetConnectivityArray() : nullptr);
+  h = HashArray(h, grid->GetCellTypesArray());
+  h = HashArray(h, grid->GetFaces());
+  out[0] = static_cast<unsigned long long>(grid->GetNumberOfPoints());
+  out[1] = static_cast<unsigned long long>(grid->GetNumberOfCells());
+  out[2] = h;
+}
+
+void Store(const facelinked::FaceLinkedStructure& s, const facelinked::Statistics& st,
+  const unsigned long long fingerprint[3], vtkFieldData* fd)
+{
+  const vtkIdType nf = static_cast<vtkIdType>(s.NumberOfFaces());
+  vtkNew<vtkDoubleArray> planes;
+  planes->SetName(PlanesName);
+  planes->SetNumberOfComponents(4);
+  planes->SetNumberOfTuples(nf);
+  vtkNew<vtkTypeUInt32Array> links;
+  links->SetName(LinksName);
+  links->SetNumberOfComponents(2);
+  links->SetNumberOfTuples(nf);
+  vtkNew<vtkUnsignedCharArray> flags;
+  flags->SetName(FlagsName);
+  flags->SetNumberOfTuples(nf);
+  vtkNew<vtkIdTypeArray> cellsArray;
+  cellsArray->SetName(CellsName);
+  cellsArray->SetNumberOfComponents(2);
+  cellsArray->SetNumberOfTuples(nf);
+  for (vtkIdType f = 0; f < nf; ++f)
+  {
+    for (int k = 0; k < 4; ++k)
+    {
+      planes->SetTypedComponent(f, k, s.Planes[f][k]);
+    }
+    links->SetTypedComponent(f, 0, s.FrontLink[f]);
+    links->SetTypedComponent(f, 1, s.BackLink[f]);
+    flags->SetValue(f, s.Flags[f]);
+    cellsArray->SetTypedComponent(f, 0, s.FrontCell[f]);
+    cellsArray->SetTypedComponent(f, 1, s.BackCell[f]);
+  }
+  vtkNew<vtkIdTypeArray> offsets;
+  offsets->SetName(VertexOffsetsName);
+  offsets->SetNumberOfTuples(static_cast<vtkIdType>(s.VertexOffsets.size()));
+  for (std::size_t i = 0; i < s.VertexOffsets.size(); ++i)
+  {
+    offsets->SetValue(static_cast<vtkIdType>(i), s.VertexOffsets[i]);
+  }
+  vtkNew<vtkIdTypeArray> vids;
+  vids->SetName(VertexIdsName);
+  vids->SetNumberOfTuples(static_cast<vtkIdType>(s.VertexIds.size()));
+  for (std::size_t i = 0; i < s.VertexIds.size(); ++i)
+  {
+    vids->SetValue(static_cast<vtkIdType>(i), s.VertexIds[i]);
+  }
+  vtkNew<vtkDoubleArray> origin;
+  origin->SetName(OriginName);
+  origin->SetNumberOfComponents(3);
+  origin->InsertNextTuple3(s.Origin.x, s.Origin.y, s.Origin.z);
+  vtkNew<vtkTypeUInt64Array> fp;
+  fp->SetName(FingerprintName);
+  fp->SetNumberOfComponents(3);
+  fp->SetNumberOfTuples(1);
+  for (int k = 0; k < 3; ++k)
+  {
+    fp->SetTypedComponent(0, k, fingerprint[k]);
+  }
+  vtkNew<vtkDoubleArray> stats;
+  stats->SetName(StatisticsName);
+  stats->SetNumberOfComponents(NumberOfStatistics);
+  stats->SetNumberOfTuples(1);
+  const double values[] = { double(st.Cells), double(st.SkippedCells), double(st.Faces),
+    double(st.BoundaryFaces), double(st.MinFacesPerCell), st.AverageFacesPerCell,
+    double(st.MaxFacesPerCell), double(st.MaxVerticesPerFace), st.MaxFaceNonPlanarity,
+    double(st.NonConvexCells), double(st.NonManifoldFaces), st.BytesPerFace, st.BuildSeconds };
+  for (int k = 0; k < NumberOfStatistics; ++k)
+  {
+    stats->SetComponentName(k, StatisticNames[k]);
+    stats->SetTypedComponent(0, k, values[k]);
+  }
+  for (vtkAbstractArray* a : std::initializer_list<vtkAbstractArray*>{ planes, links, flags,
+         offsets, vids, cellsArray, origin, fp, stats })
+  {
+    fd->AddArray(a);
+  }
+}
+
+bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::string& why)
+{
+  vtkFieldData* fd = grid->GetFieldData();
+  auto* planes = Get<vtkDoubleArray>(fd, PlanesName, 4, -1, why);
+  if (!planes)
+  {
+    return false;
+  }
+  const vtkIdType nf = planes->GetNumberOfTuples();
+  auto* links = Get<vtkTypeUInt32Array>(fd, LinksName, 2, nf, why);
+  auto* flags = links ? Get<vtkUnsignedCharArray>(fd, FlagsName, 1, nf, why) : nullptr;
+  auto* offsets = flags ? Get<vtkIdTypeArray>(fd, VertexOffsetsName, 1, nf + 1, why) : nullptr;
+  auto* vids = offsets ? Get<vtkIdTypeArray>(fd, VertexIdsName, 1, -1, why) : nullptr;
+  auto* cellsArray = vids ? Get<vtkIdTypeArray>(fd, CellsName, 2, nf, why) : nullptr;
+  auto* origin = cellsArray ? Get<vtkDoubleArray>(fd, OriginName, 3, 1, why) : nullptr;
+  auto* fp = origin ? Get<vtkTypeUInt64Array>(fd, FingerprintName, 3, 1, why) : nullptr;
+  if (!fp)
+  {
+    return false;
+  }
+  unsigned long long current[3];
+  Fingerprint(grid, current);
+  for (int k = 0; k < 3; ++k)
+  {
+    if (fp->GetTypedComponent(0, k) != current[k])
+    {
+      why = "the FaceLinked arrays describe another grid (points or cells changed since "
+            "vtkFaceLinkedGrid ran)";
+      return false;
+    }
+  }
+  s = facelinked::FaceLinkedStructure();
+  s.Origin = { origin->GetTypedComponent(0, 0), origin->GetTypedComponent(0, 1),
+    origin->GetTypedComponent(0, 2) };
+  s.Planes.resize(static_cast<std::size_t>(nf));
+  s.FrontLink.resize(nf);
+  s.BackLink.resize(nf);
+  s.Flags.resize(nf);
+  s.FrontCell.resize(nf);
+  s.BackCell.resize(nf);
+  for (vtkIdType f = 0; f < nf; ++f)
+  {
+    for (int k = 0; k < 4; ++k)
+    {
+      s.Planes[f][k] = planes->GetTypedComponent(f, k);
+    }
+    s.FrontLink[f] = links->GetTypedComponent(f, 0);
+    s.BackLink[f] = links->GetTypedComponent(f, 1);
+    s.Flags[f] = flags->GetValue(f);
+    s.FrontCell[f] = cellsArray->GetTypedComponent(f, 0);
+    s.BackCell[f] = cellsArray->GetTypedComponent(f, 1);
+  }
+  s.VertexOffsets.assign(offsets->GetPointer(0), offsets->GetPointer(0) + nf + 1);
+  s.VertexIds.assign(vids->GetPointer(0), vids->GetPointer(0) + vids->GetNumberOfTuples());
+  // Malformed arrays must not crash the tracer: check every index.
+  const vtkIdType numPoints = grid->GetNumberOfPoints();
+  const vtkIdType numCells = grid->GetNumberOfCells();
+  if (s.VertexOffsets.front() != 0 ||
+    s.VertexOffsets.back() != static_cast<std::int64_t>(s.VertexIds.size()))
+  {
+    why = "FaceLinked.VertexOffsets does not match FaceLinked.VertexIds";
+    return false;
+  }
+  for (vtkIdType f = 0; f < nf; ++f)
+  {
+    if (s.VertexOffsets[f + 1] - s.VertexOffsets[f] < 3 ||
+      s.FrontCell[f] < 0 || s.FrontCell[f] >= numCells || s.BackCell[f] >= numCells)
+    {
+      why = "FaceLinked arrays are malformed at face " + std::to_string(f);
+      return false;
+    }
+  }
+  for (std::int64_t id : s.VertexIds)
+  {
+    if (id < 0 || id >= numPoints)
+    {
+      why = "FaceLinked.VertexIds names a point the grid does not have";
+      return false;
+    }
+  }
+  const std::vector<double> pts = PointsAsDouble(grid);
+  const std::string problem = facelinked::ValidateFaceLinkedStructure(s, pts.data());
+  if (!problem.empty())
+  {
+    why = "FaceLinked arrays are inconsistent: " + problem;
+    return false;
+  }
+  return true;
+}
+
+bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
+  std::vector<double>& points, std::string& why, std::string& warnings,
+  const std::function<void(double)>& progress)
+{
+  points = PointsAsDouble(grid);
+  std::string loadWhy;
+  if (grid->GetFieldData() && grid->GetFieldData()->GetAbstractArray(PlanesName))
+  {
+    if (Load(grid, s, loadWhy))
+    {
+      return true;
+    }
+    warnings += "ignoring the attached face-linked structure (" + loadWhy + "); rebuilding it. ";
+  }
+  facelinked::CellFaces cells;
+  vtkIdType unsupported = 0;
+  ExtractCellFaces(grid, points, cells, unsupported);
+  if (unsupported > 0)
+  {
+    warnings += std::to_string(unsupported) +
+      " cells are not linear 3D cells (2D, quadratic, ...) and were skipped. ";
+  }
+  const facelinked::BuildResult r = facelinked::BuildFaceLinkedStructure(cells, s, progress);
+  for (const std::string& w : r.Warnings)
+  {
+    warnings += w + ". ";
+  }
+  if (!r.Ok)
+  {
+    std::ostringstream msg;
+    for (const std::string& e : r.Errors)
+    {
+      msg << e << "; ";
+    }
+    why = msg.str();
+    return false;
+  }
+  return true;
+}
+
+} // namespace vtkFaceLinkedStructureArrays

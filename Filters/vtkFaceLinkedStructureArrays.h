@@ -1,0 +1,65 @@
+// vtkFaceLinkedStructureArrays.h (private): the bridge between
+// vtkUnstructuredGrid and the VTK-free core. Converts cells to face lists,
+// and the core structure to and from the field-data arrays documented in
+// vtkFaceLinkedGrid.h. Used by vtkFaceLinkedGrid, vtkFaceLinkedRayTracer and
+// the renderers, so that every consumer reads the layout the same way.
+#ifndef vtkFaceLinkedStructureArrays_h
+#define vtkFaceLinkedStructureArrays_h
+
+#include "FaceLinkedStructure.h"
+
+#include "vtkType.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+class vtkFieldData;
+class vtkUnstructuredGrid;
+
+namespace vtkFaceLinkedStructureArrays
+{
+
+/// Field-data array names (layout: vtkFaceLinkedGrid.h).
+extern const char* const PlanesName;
+extern const char* const LinksName;
+extern const char* const FlagsName;
+extern const char* const VertexOffsetsName;
+extern const char* const VertexIdsName;
+extern const char* const CellsName;
+extern const char* const OriginName;
+extern const char* const FingerprintName;
+extern const char* const StatisticsName;
+extern const char* const StatisticNames[];
+extern const int NumberOfStatistics;
+
+/// The grid's points as doubles (the core's input).
+std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid);
+
+/// Face lists of the grid's supported 3D cells. Counts the unsupported
+/// cells it skipped.
+void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
+  facelinked::CellFaces& cells, vtkIdType& unsupported);
+
+/// A hash of the grid's points and cells (3 numbers: points, cells, hash).
+void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3]);
+
+/// Writes the structure and its statistics into fd.
+void Store(const facelinked::FaceLinkedStructure& s, const facelinked::Statistics& st,
+  const unsigned long long fingerprint[3], vtkFieldData* fd);
+
+/// Reads the structure from the grid's field data. Returns false, with the
+/// reason in `why`, when the arrays are missing, malformed or describe
+/// another grid (fingerprint mismatch).
+bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::string& why);
+
+/// The structure of `grid`: loaded from its field data when present and
+/// current, else built. `points` receives the grid's points as doubles.
+/// Returns false with the errors in `why`; warnings go to `warnings`.
+bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
+  std::vector<double>& points, std::string& why, std::string& warnings,
+  const std::function<void(double)>& progress = {});
+
+} // namespace vtkFaceLinkedStructureArrays
+
+#endif

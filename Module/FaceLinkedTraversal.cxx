@@ -1,0 +1,399 @@
+// FaceLinkedTraversal.cxx: figure 6 of the paper on the CPU, plus the
+// boundary-face BVH that finds every entry of a ray into a non-convex mesh.
+#include "FaceLinkedTraversal.h"
+
+#include "PolygonGeometry.h"
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace facelinked
+{
+
+const char* TraceStatusString(TraceStatus s)
+{
+  switch (s)
+  {
+    case TraceStatus::Ok:
+      return "ok";
+    case TraceStatus::InvalidRay:
+      return "invalid ray (zero or non-finite direction, or non-finite origin)";
+    case TraceStatus::NoExitFace:
+      return "a cell has no face the ray can leave through";
+    case TraceStatus::StepBound:
+      return "step bound reached (the walk did not terminate)";
+  }
+  return "unknown";
+}
+
+// Bounding volume hierarchy over the boundary faces, in the local frame.
+// Median split on the longest axis of the face centroids; leaves of <= 4.
+class BoundaryBVH
+{
+public:
+  struct Node
+  {
+    glm::dvec3 Lo, Hi;
+    std::uint32_t First, Count; // leaf: range in Faces; inner: Count = 0, First = right child
+  };
+  std::vector<Node> Nodes;
+  std::vector<FaceId> Faces;
+
+  void Build(const std::vector<glm::dvec3>& lo, const std::vector<glm::dvec3>& hi)
+  {
+    Faces.resize(lo.size());
+    std::iota(Faces.begin(), Faces.end(), 0u);
+    Nodes.clear();
+    if (!Faces.empty())
+    {
+      Nodes.reserve(2 * Faces.size());
+      BuildRange(lo, hi, 0, static_cast<std::uint32_t>(Faces.size()));
+    }
+  }
+
+  // Calls visit(index into the build arrays) for every face whose box the
+  // ray o + t v, t in R, crosses.
+  template <typename Visit>
+  void Query(const glm::dvec3& o, const glm::dvec3& v, Visit&& visit) const
+  {
+    if (Nodes.empty())
+    {
+      return;
+    }
+    glm::dvec3 inv;
+    for (int k = 0; k < 3; ++k)
+    {
+      inv[k] = v[k] != 0.0 ? 1.0 / v[k] : std::numeric_limits<double>::infinity();
+    }
+    std::uint32_t stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0)
+    {
+      const Node& n = Nodes[stack[--top]];
+      if (!HitsBox(n, o, v, inv))
+      {
+        continue;
+      }
+      if (n.Count > 0)
+      {
+        for (std::uint32_t i = n.First; i < n.First + n.Count; ++i)
+        {
+          visit(Faces[i]);
+        }
+      }
+      else if (top + 2 <= 128)
+      {
+        const std::uint32_t self = static_cast<std::uint32_t>(&n - Nodes.data());
+        stack[top++] = self + 1;
+        stack[top++] = n.First;
+      }
+    }
+  }
+
+private:
+  static bool HitsBox(const Node& n, const glm::dvec3& o, const glm::dvec3& v, const glm::dvec3& inv)
+  {
+    // A whole line (t unbounded): entries behind the origin matter when the
+    // camera is inside the mesh. Boxes are padded so that faces lying in an
+    // axis plane are not lost to rounding.
+    double t0 = -std::numeric_limits<double>::infinity();
+    double t1 = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 3; ++k)
+    {
+      const double pad = 1e-9 * (n.Hi[k] - n.Lo[k]) + 1e-300;
+      if (v[k] == 0.0)
+      {
+        if (o[k] < n.Lo[k] - pad || o[k] > n.Hi[k] + pad)
+        {
+          return false;
+        }
+        continue;
+      }
+      double a = (n.Lo[k] - pad - o[k]) * inv[k];
+      double b = (n.Hi[k] + pad - o[k]) * inv[k];
+      if (a > b)
+      {
+        std::swap(a, b);
+      }
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+      if (t0 > t1)
+      {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  std::uint32_t BuildRange(const std::vector<glm::dvec3>& lo, const std::vector<glm::dvec3>& hi,
+    std::uint32_t first, std::uint32_t count)
+  {
+    const std::uint32_t index = static_cast<std::uint32_t>(Nodes.size());
+    Nodes.push_back({});
+    glm::dvec3 bl(std::numeric_limits<double>::max()), bh(-std::numeric_limits<double>::max());
+    glm::dvec3 cl = bl, ch = bh;
+    for (std::uint32_t i = first; i < first + count; ++i)
+    {
+      const FaceId f = Faces[i];
+      bl = glm::min(bl, lo[f]);
+      bh = glm::max(bh, hi[f]);
+      const glm::dvec3 c = 0.5 * (lo[f] + hi[f]);
+      cl = glm::min(cl, c);
+      ch = glm::max(ch, c);
+    }
+    Nodes[index].Lo = bl;
+    Nodes[index].Hi = bh;
+    if (count <= 4)
+    {
+      Nodes[index].First = first;
+      Nodes[index].Count = count;
+      return index;
+    }
+    const glm::dvec3 ext = ch - cl;
+    const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+    const std::uint32_t mid = first + count / 2;
+    std::nth_element(Faces.begin() + first, Faces.begin() + mid, Faces.begin() + first + count,
+      [&](FaceId a, FaceId b) { return lo[a][axis] + hi[a][axis] < lo[b][axis] + hi[b][axis]; });
+    BuildRange(lo, hi, first, mid - first); // left child is index + 1
+    const std::uint32_t right = BuildRange(lo, hi, mid, first + count - mid);
+    Nodes[index].First = right;
+    Nodes[index].Count = 0;
+    return index;
+  }
+};
+
+FaceLinkedTracer::FaceLinkedTracer(
+  const FaceLinkedStructure& s, const double* points, std::int64_t numPoints)
+  : S(s)
+  , BVH(std::make_unique<BoundaryBVH>())
+{
+  LocalPoints.resize(static_cast<std::size_t>(numPoints));
+  for (std::int64_t i = 0; i < numPoints; ++i)
+  {
+    LocalPoints[i] = glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - s.Origin;
+  }
+  std::vector<glm::dvec3> lo, hi;
+  std::vector<FaceId> boundary;
+  glm::dvec3 gl(std::numeric_limits<double>::max()), gh(-std::numeric_limits<double>::max());
+  std::int64_t faceRefs = 0;
+  for (FaceId f = 0; f < s.NumberOfFaces(); ++f)
+  {
+    faceRefs += s.IsBoundary(f) ? 1 : 2;
+    glm::dvec3 fl(std::numeric_limits<double>::max()), fh(-std::numeric_limits<double>::max());
+    for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
+    {
+      const glm::dvec3& p = LocalPoints[s.VertexIds[k]];
+      fl = glm::min(fl, p);
+      fh = glm::max(fh, p);
+    }
+    gl = glm::min(gl, fl);
+    gh = glm::max(gh, fh);
+    if (s.IsBoundary(f))
+    {
+      boundary.push_back(f);
+      lo.push_back(fl);
+      hi.push_back(fh);
+    }
+  }
+  Diag = s.NumberOfFaces() ? glm::length(gh - gl) : 0.0;
+  BVH->Build(lo, hi);
+  // Map BVH indices back to face ids once, so queries hand out face ids.
+  for (auto& f : BVH->Faces)
+  {
+    f = boundary[f];
+  }
+  // A ray crosses each face plane at most once, so a walk that visits more
+  // than twice every face of every cell is cycling.
+  MaxSteps = 2 * faceRefs + 64;
+}
+
+FaceLinkedTracer::~FaceLinkedTracer() = default;
+
+void FaceLinkedTracer::FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const
+{
+  for (std::int64_t k = S.VertexOffsets[f]; k < S.VertexOffsets[f + 1]; ++k)
+  {
+    poly.push_back(LocalPoints[S.VertexIds[k]]);
+  }
+}
+
+void FaceLinkedTracer::FindEntries(
+  const glm::dvec3& o, const glm::dvec3& v, std::vector<Entry>& entries) const
+{
+  std::vector<glm::dvec3> poly;
+  BVH->Query(o, v,
+    [&](FaceId f)
+    {
+      // Boundary faces face their only cell, so a ray enters through one
+      // exactly when it runs along the plane normal.
+      const glm::dvec3 n(S.Planes[f]);
+      const double denom = glm::dot(n, v);
+      if (!(denom > 0.0))
+      {
+        return;
+      }
+      const double t = (S.Planes[f].w - glm::dot(n, o)) / denom;
+      poly.clear();
+      FacePolygon(f, poly);
+      const double size = PolygonDiameter(poly.data(), poly.size());
+      if (DistanceOutsidePolygon(o + t * v, poly.data(), poly.size(), n) <= 1e-9 * size)
+      {
+        entries.push_back({ t, f });
+      }
+    });
+  std::sort(entries.begin(), entries.end(),
+    [](const Entry& a, const Entry& b) { return a.T < b.T || (a.T == b.T && a.Face < b.Face); });
+}
+
+TraceStatus FaceLinkedTracer::Trace(const glm::dvec3& originWorld, const glm::dvec3& v,
+  double tMin, double tMax, std::vector<RaySegment>& out) const
+{
+  const double vlen = glm::length(v);
+  if (!(vlen > 0.0) || !std::isfinite(vlen) || !std::isfinite(originWorld.x) ||
+    !std::isfinite(originWorld.y) || !std::isfinite(originWorld.z) || std::isnan(tMin) ||
+    std::isnan(tMax))
+  {
+    return TraceStatus::InvalidRay;
+  }
+  const glm::dvec3 o = originWorld - S.Origin;
+  // Ties between exit faces are decided within this distance (in t units).
+  const double tol = 1e-9 * (Diag + glm::length(o)) / vlen;
+  std::vector<Entry> entries;
+  FindEntries(o, v, entries);
+  double tEnd = -std::numeric_limits<double>::infinity();
+  std::int64_t steps = 0;
+  for (const Entry& e : entries)
+  {
+    if (e.T > tMax)
+    {
+      break;
+    }
+    if (e.T < tEnd - tol)
+    {
+      continue; // an entry the last walk already covered (edge or vertex hit)
+    }
+    double runEnd = e.T;
+    const TraceStatus st = Walk(o, v, e.Face, e.T, tMin, tMax, tol, steps, runEnd, out);
+    if (st != TraceStatus::Ok)
+    {
+      return st;
+    }
+    tEnd = std::max(tEnd, runEnd);
+    if (tEnd >= tMax)
+    {
+      break;
+    }
+  }
+  return TraceStatus::Ok;
+}
+
+TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace,
+  double tStart, double tMin, double tMax, double tol, std::int64_t& steps, double& tEnd,
+  std::vector<RaySegment>& out) const
+{
+  struct Candidate
+  {
+    FaceId Face;
+    Side FaceSide;
+    double T, Denom;
+  };
+  std::vector<Candidate> candidates;
+  std::vector<glm::dvec3> poly;
+
+  FaceId entryFace = startFace;
+  Side entrySide = Side::Front; // side of entryFace the current cell is on
+  double t = tStart;
+  for (;;)
+  {
+    // Lines 7-23 of figure 6: visit the faces of the current cell.
+    candidates.clear();
+    double minT = std::numeric_limits<double>::infinity();
+    FaceId currentFace = entryFace;
+    Side currentFlag = entrySide;
+    for (;;)
+    {
+      S.Next(currentFace, currentFlag);
+      if (++steps > MaxSteps)
+      {
+        return TraceStatus::StepBound;
+      }
+      if (currentFace == entryFace)
+      {
+        break;
+      }
+      const glm::dvec4 pl = S.PlaneTowards(currentFace, currentFlag);
+      const glm::dvec3 n(pl);
+      const double denom = glm::dot(n, v);
+      if (denom < 0.0)
+      {
+        const double s = (pl.w - glm::dot(n, o)) / denom;
+        candidates.push_back({ currentFace, currentFlag, s, denom });
+        minT = std::min(minT, s);
+      }
+    }
+    if (candidates.empty())
+    {
+      return TraceStatus::NoExitFace;
+    }
+    // Lines 24-34: the exit face. Near-ties are decided by the polygons.
+    const Candidate* exit = nullptr;
+    int tied = 0;
+    for (const Candidate& c : candidates)
+    {
+      if (c.T <= minT + tol)
+      {
+        ++tied;
+        exit = exit == nullptr || c.T < exit->T ? &c : exit;
+      }
+    }
+    if (tied > 1)
+    {
+      const glm::dvec3 x = o + std::max(t, minT) * v;
+      double bestOutside = std::numeric_limits<double>::infinity();
+      const Candidate* best = nullptr;
+      for (const Candidate& c : candidates)
+      {
+        if (c.T > minT + tol)
+        {
+          continue;
+        }
+        poly.clear();
+        FacePolygon(c.Face, poly);
+        const double outside =
+          DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face]));
+        // Prefer the polygon that holds x; among equals, the steeper face.
+        if (best == nullptr || outside < bestOutside - 1e-12 * Diag ||
+          (outside <= bestOutside + 1e-12 * Diag && c.Denom < best->Denom))
+        {
+          best = &c;
+          bestOutside = outside;
+        }
+      }
+      exit = best;
+    }
+    const double tExit = std::max(t, exit->T);
+    const std::int64_t cell = S.Cell(entryFace, entrySide);
+    const double a = std::max(t, tMin), b = std::min(tExit, tMax);
+    if (b > a)
+    {
+      out.push_back({ cell, a, b, entryFace, exit->Face });
+    }
+    t = tExit;
+    tEnd = tExit;
+    if (S.IsBoundary(exit->Face) || tExit >= tMax)
+    {
+      return TraceStatus::Ok;
+    }
+    // Continue in the cell on the other side of the exit face.
+    entryFace = exit->Face;
+    entrySide = Opposite(exit->FaceSide);
+  }
+}
+
+} // namespace facelinked

@@ -1,0 +1,100 @@
+// FaceLinkedTraversal.h: CPU ray propagation through a FaceLinkedStructure
+// (paper section 4.2, figure 6), in double precision. It is the reference the
+// GPU shader is held against: same loop, same names.
+//
+// Beyond the paper:
+//   - Non-convex meshes: a ray may leave through a boundary face and enter
+//     again. Every entry is found by intersecting the ray with all boundary
+//     faces (a BVH over them); the walk restarts at each entry past the last
+//     exit.
+//   - Rays are parametrised from their origin (x = o + t v) and every face
+//     distance is computed from o, not from the last exit point, so rounding
+//     does not accumulate along the ray (the paper's P <- P + s v).
+//   - A ray never leaves a cell through the face it entered by (a grazing
+//     entry face could otherwise win with s ~ 0 and bounce the ray back).
+//   - Ties: faces whose exit distance lies within a tolerance of the
+//     smallest (coplanar faces of one cell at a hanging node, rays through
+//     edges and vertices) are decided by the face polygon: the face whose
+//     polygon contains the exit point wins.
+//   - Exit distances are clamped to the entry distance, so t never decreases.
+//   - Every loop is bounded; a ray that cannot be completed reports why.
+#ifndef FaceLinkedTraversal_h
+#define FaceLinkedTraversal_h
+
+#include "FaceLinkedStructure.h"
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace facelinked
+{
+
+/// One cell crossed by a ray: t in ray-parameter units (world length when the
+/// direction has unit length).
+struct RaySegment
+{
+  std::int64_t Cell;
+  double TEnter, TExit;
+  FaceId EntryFace, ExitFace;
+};
+
+enum class TraceStatus
+{
+  Ok,
+  InvalidRay,  ///< zero or non-finite direction, non-finite origin
+  NoExitFace,  ///< a cell had no face the ray could leave through
+  StepBound,   ///< more steps than the mesh can need: a cycle
+};
+
+const char* TraceStatusString(TraceStatus s);
+
+class BoundaryBVH;
+
+/// Thread-safe after construction: Trace is const and keeps no state.
+class FaceLinkedTracer
+{
+public:
+  /// The structure and points must outlive the tracer.
+  FaceLinkedTracer(const FaceLinkedStructure& s, const double* points, std::int64_t numPoints);
+  ~FaceLinkedTracer();
+  FaceLinkedTracer(const FaceLinkedTracer&) = delete;
+  FaceLinkedTracer& operator=(const FaceLinkedTracer&) = delete;
+
+  /// Appends to `out` the segments of the ray o + t v, t in [tMin, tMax],
+  /// in order of t. Segments of zero length are dropped. Points are in world
+  /// coordinates.
+  TraceStatus Trace(const glm::dvec3& origin, const glm::dvec3& direction, double tMin,
+    double tMax, std::vector<RaySegment>& out) const;
+
+  const FaceLinkedStructure& Structure() const { return S; }
+  /// Point p in the structure's local frame (world minus Origin).
+  glm::dvec3 LocalPoint(std::int64_t id) const { return LocalPoints[static_cast<std::size_t>(id)]; }
+  /// Polygon of face f in the local frame, appended to poly.
+  void FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const;
+  /// Largest extent of the grid (the diagonal of its bounds).
+  double Diagonal() const { return Diag; }
+
+private:
+  struct Entry
+  {
+    double T;
+    FaceId Face;
+  };
+  void FindEntries(const glm::dvec3& o, const glm::dvec3& v, std::vector<Entry>& entries) const;
+  TraceStatus Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace, double tStart,
+    double tMin, double tMax, double tol, std::int64_t& steps, double& tEnd,
+    std::vector<RaySegment>& out) const;
+
+  const FaceLinkedStructure& S;
+  std::vector<glm::dvec3> LocalPoints;
+  std::unique_ptr<BoundaryBVH> BVH;
+  double Diag = 0.0;
+  std::int64_t MaxSteps = 0;
+};
+
+} // namespace facelinked
+
+#endif

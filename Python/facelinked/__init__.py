@@ -1,0 +1,29 @@
+"""FaceLinked: face-linked raycasting of polyhedral unstructured grids.
+
+The VTK classes (vtkFaceLinkedGrid, vtkFaceLinkedRayTracer,
+vtkFaceLinkedReferenceRenderer) come from the wrapped C++ module; the
+helpers in facelinked.scene and the command line (python3 -m facelinked)
+are plain Python on top of them.
+"""
+
+# The wrapped module links against these VTK modules; importing them first
+# registers their Python types so that arguments convert.
+import vtkmodules.vtkCommonCore  # noqa: F401
+import vtkmodules.vtkCommonDataModel  # noqa: F401
+import vtkmodules.vtkCommonExecutionModel  # noqa: F401
+import vtkmodules.vtkRenderingCore  # noqa: F401
+
+from .FaceLinked import (  # noqa: F401
+    vtkFaceLinkedGrid,
+    vtkFaceLinkedRayTracer,
+    vtkFaceLinkedReferenceRenderer,
+)
+
+import os as _os
+
+#: The embedded default dataset: Debian's OpenFOAM flange tutorial turned into
+#: polyhedra by polyDualMesh, with the laplacianFoam temperature T (see
+#: Testing/Data/generate/make_flange.sh).
+DEFAULT_DATASET = _os.path.join(_os.path.dirname(__file__), "data", "flange.vtu")
+
+__version__ = "0.1.0"

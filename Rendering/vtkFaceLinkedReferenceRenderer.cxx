@@ -1,0 +1,355 @@
+#include "vtkFaceLinkedReferenceRenderer.h"
+
+#include "EmissionAbsorption.h"
+#include "FaceLinkedTraversal.h"
+#include "PolygonGeometry.h"
+#include "vtkFaceLinkedRayTracer.h"
+
+#include "vtkAbstractMapper.h"
+#include "vtkCamera.h"
+#include "vtkCellData.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDataArray.h"
+#include "vtkFloatArray.h"
+#include "vtkImageData.h"
+#include "vtkMatrix4x4.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRenderer.h"
+#include "vtkSmartPointer.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+vtkStandardNewMacro(vtkFaceLinkedReferenceRenderer);
+
+struct vtkFaceLinkedReferenceRenderer::vtkInternals
+{
+  vtkNew<vtkFaceLinkedRayTracer> RayTracer;
+};
+
+namespace
+{
+
+// Samples the VTK transfer functions into the core's form. Piecewise-linear
+// RGB colour and opacity with default midpoint/sharpness are copied node for
+// node (exact); anything else is tabulated densely.
+facelinked::TransferFunction ConvertTransferFunction(vtkVolumeProperty* prop)
+{
+  facelinked::TransferFunction tf;
+  vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
+  bool opacityLinear = true;
+  double node[6];
+  for (int i = 0; i < opacity->GetSize(); ++i)
+  {
+    opacity->GetNodeValue(i, node);
+    opacityLinear = opacityLinear && node[2] == 0.5 && node[3] == 0.0;
+  }
+  if (opacityLinear)
+  {
+    for (int i = 0; i < opacity->GetSize(); ++i)
+    {
+      opacity->GetNodeValue(i, node);
+      tf.OpacityX.push_back(node[0]);
+      tf.OpacityY.push_back(node[1]);
+    }
+  }
+  else
+  {
+    double range[2];
+    opacity->GetRange(range);
+    const int n = 4096;
+    std::vector<double> table(n);
+    opacity->GetTable(range[0], range[1], n, table.data());
+    for (int i = 0; i < n; ++i)
+    {
+      tf.OpacityX.push_back(range[0] + (range[1] - range[0]) * i / (n - 1));
+      tf.OpacityY.push_back(table[i]);
+    }
+  }
+
+  if (prop->GetColorChannels(0) == 1)
+  {
+    vtkPiecewiseFunction* gray = prop->GetGrayTransferFunction(0);
+    for (int i = 0; i < gray->GetSize(); ++i)
+    {
+      gray->GetNodeValue(i, node);
+      tf.ColorX.push_back(node[0]);
+      tf.ColorY.emplace_back(node[1]);
+    }
+  }
+  else
+  {
+    vtkColorTransferFunction* color = prop->GetRGBTransferFunction(0);
+    bool linear = color->GetColorSpace() == VTK_CTF_RGB;
+    for (int i = 0; i < color->GetSize(); ++i)
+    {
+      color->GetNodeValue(i, node);
+      linear = linear && node[4] == 0.5 && node[5] == 0.0;
+    }
+    for (int i = 0; i < color->GetSize(); ++i)
+    {
+      color->GetNodeValue(i, node);
+      tf.ColorX.push_back(node[0]);
+      tf.ColorY.emplace_back(node[1], node[2], node[3]);
+    }
+    if (!linear && color->GetSize() > 1)
+    {
+      const int n = 4096;
+      double range[2];
+      color->GetRange(range);
+      std::vector<double> table(3 * n);
+      color->GetTable(range[0], range[1], n, table.data());
+      tf.TableLo = range[0];
+      tf.TableHi = range[1];
+      for (int i = 0; i < n; ++i)
+      {
+        tf.ColorTable.emplace_back(table[3 * i], table[3 * i + 1], table[3 * i + 2]);
+      }
+    }
+  }
+  tf.Finalize();
+  return tf;
+}
+
+// The array the scalar mode selects, and whether it lives on points.
+vtkDataArray* SelectScalars(vtkUnstructuredGrid* grid, int mode, const std::string& name, bool& onPoints)
+{
+  vtkPointData* pd = grid->GetPointData();
+  vtkCellData* cd = grid->GetCellData();
+  switch (mode)
+  {
+    case VTK_SCALAR_MODE_USE_POINT_DATA:
+      onPoints = true;
+      return pd->GetScalars();
+    case VTK_SCALAR_MODE_USE_CELL_DATA:
+      onPoints = false;
+      return cd->GetScalars();
+    case VTK_SCALAR_MODE_USE_POINT_FIELD_DATA:
+      onPoints = true;
+      return pd->GetArray(name.c_str());
+    case VTK_SCALAR_MODE_USE_CELL_FIELD_DATA:
+      onPoints = false;
+      return cd->GetArray(name.c_str());
+    default:
+      onPoints = pd->GetScalars() != nullptr;
+      return onPoints ? pd->GetScalars() : cd->GetScalars();
+  }
+}
+
+} // namespace
+
+vtkFaceLinkedReferenceRenderer::vtkFaceLinkedReferenceRenderer()
+  : Internals(new vtkInternals)
+{
+}
+
+vtkFaceLinkedReferenceRenderer::~vtkFaceLinkedReferenceRenderer() = default;
+
+void vtkFaceLinkedReferenceRenderer::SetInputData(vtkUnstructuredGrid* grid)
+{
+  if (this->Internals->RayTracer->GetInput() != grid)
+  {
+    this->Internals->RayTracer->SetInputData(grid);
+    this->Modified();
+  }
+}
+
+vtkUnstructuredGrid* vtkFaceLinkedReferenceRenderer::GetInput()
+{
+  return this->Internals->RayTracer->GetInput();
+}
+
+void vtkFaceLinkedReferenceRenderer::SelectScalarArray(const char* name)
+{
+  const std::string n = name ? name : "";
+  if (n != this->ArrayName)
+  {
+    this->ArrayName = n;
+    this->Modified();
+  }
+}
+
+bool vtkFaceLinkedReferenceRenderer::Render(
+  vtkRenderer* renderer, vtkVolume* volume, int width, int height, vtkImageData* image)
+{
+  vtkInternals& in = *this->Internals;
+  this->NumberOfIncompleteRays = 0;
+  this->NumberOfSegments = 0;
+  if (!renderer || !volume || !volume->GetProperty() || !image || width <= 0 || height <= 0)
+  {
+    vtkErrorMacro(<< "Render needs a renderer, a volume with a property, an image and a size > 0.");
+    return false;
+  }
+  vtkUnstructuredGrid* input = in.RayTracer->GetInput();
+  if (!input || input->GetNumberOfCells() == 0)
+  {
+    vtkErrorMacro(<< "no input grid, or it has no cells");
+    return false;
+  }
+  bool onPoints = true;
+  vtkDataArray* scalars = SelectScalars(input, this->ScalarMode, this->ArrayName, onPoints);
+  if (!scalars)
+  {
+    vtkErrorMacro(<< "the input has no scalars for the chosen scalar mode"
+                  << (this->ArrayName.empty() ? "" : " and array ") << this->ArrayName);
+    return false;
+  }
+  if (!in.RayTracer->Prepare())
+  {
+    vtkErrorMacro(<< in.RayTracer->GetLastError());
+    return false;
+  }
+  const facelinked::FaceLinkedTracer& tracer = *in.RayTracer->GetCoreTracer();
+  const facelinked::FaceLinkedStructure& S = tracer.Structure();
+
+  vtkVolumeProperty* prop = volume->GetProperty();
+  const facelinked::TransferFunction tf = ConvertTransferFunction(prop);
+  const double unitDistance = prop->GetScalarOpacityUnitDistance(0);
+  const double maxStep =
+    this->MaximumStepLength > 0.0 ? this->MaximumStepLength : tracer.Diagonal() / 1000.0;
+  std::vector<double> values(static_cast<std::size_t>(scalars->GetNumberOfTuples()));
+  for (vtkIdType i = 0; i < scalars->GetNumberOfTuples(); ++i)
+  {
+    values[i] = scalars->GetComponent(i, 0);
+  }
+
+  // Pixel rays: unproject each pixel centre at the near and far planes
+  // (NDC z = -1, +1) through the inverse of projection * view * model.
+  vtkCamera* camera = renderer->GetActiveCamera();
+  vtkNew<vtkMatrix4x4> worldToNdc, modelToNdc, ndcToModel;
+  worldToNdc->DeepCopy(camera->GetCompositeProjectionTransformMatrix(
+    static_cast<double>(width) / height, -1.0, 1.0));
+  vtkMatrix4x4::Multiply4x4(worldToNdc, volume->GetMatrix(), modelToNdc);
+  vtkMatrix4x4::Invert(modelToNdc, ndcToModel);
+  double m[16];
+  vtkMatrix4x4::DeepCopy(m, ndcToModel);
+  auto unproject = [&m](double x, double y, double z)
+  {
+    double p[4];
+    for (int r = 0; r < 4; ++r)
+    {
+      p[r] = m[4 * r] * x + m[4 * r + 1] * y + m[4 * r + 2] * z + m[4 * r + 3];
+    }
+    return glm::dvec3(p[0], p[1], p[2]) / p[3];
+  };
+
+  image->SetDimensions(width, height, 1);
+  vtkNew<vtkFloatArray> rgba;
+  rgba->SetName("RGBA");
+  rgba->SetNumberOfComponents(4);
+  rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+  image->GetPointData()->SetScalars(rgba);
+  float* out = rgba->GetPointer(0);
+
+  std::atomic<vtkIdType> incomplete{ 0 }, segmentsTotal{ 0 };
+  std::atomic<int> nextRow{ 0 };
+  auto worker = [&]()
+  {
+    std::vector<facelinked::RaySegment> segments;
+    std::vector<glm::dvec3> poly;
+    std::vector<double> w;
+    // Point scalar at x on face f (local frame), by mean value coordinates.
+    auto faceValue = [&](facelinked::FaceId f, const glm::dvec3& x)
+    {
+      poly.clear();
+      tracer.FacePolygon(f, poly);
+      w.resize(poly.size());
+      facelinked::MeanValueCoordinates(x, poly.data(), poly.size(), glm::dvec3(S.Planes[f]), w.data());
+      double v = 0.0;
+      for (std::size_t k = 0; k < poly.size(); ++k)
+      {
+        v += w[k] * values[static_cast<std::size_t>(S.VertexIds[S.VertexOffsets[f] + k])];
+      }
+      return v;
+    };
+    for (int row = nextRow++; row < height; row = nextRow++)
+    {
+      for (int col = 0; col < width; ++col)
+      {
+        const double x = 2.0 * (col + 0.5) / width - 1.0;
+        const double y = 2.0 * (row + 0.5) / height - 1.0;
+        const glm::dvec3 nearP = unproject(x, y, -1.0);
+        const glm::dvec3 farP = unproject(x, y, 1.0);
+        const glm::dvec3 dir = farP - nearP;
+        const double len = glm::length(dir);
+        segments.clear();
+        const facelinked::TraceStatus st = tracer.Trace(nearP, dir, 0.0, 1.0, segments);
+        float* px = out + 4 * (static_cast<std::size_t>(row) * width + col);
+        if (st != facelinked::TraceStatus::Ok)
+        {
+          ++incomplete;
+          px[0] = 1.0f;
+          px[1] = 0.0f;
+          px[2] = 1.0f;
+          px[3] = 1.0f;
+          continue;
+        }
+        segmentsTotal += static_cast<vtkIdType>(segments.size());
+        facelinked::Compositor comp;
+        const glm::dvec3 o = nearP - S.Origin;
+        for (const facelinked::RaySegment& seg : segments)
+        {
+          double s0, s1;
+          if (onPoints)
+          {
+            s0 = faceValue(seg.EntryFace, o + seg.TEnter * dir);
+            s1 = faceValue(seg.ExitFace, o + seg.TExit * dir);
+          }
+          else
+          {
+            s0 = s1 = values[static_cast<std::size_t>(seg.Cell)];
+          }
+          comp.AddSegment(tf, s0, s1, (seg.TExit - seg.TEnter) * len, unitDistance, maxStep);
+          if (comp.Alpha > 1.0 - 1e-6)
+          {
+            break;
+          }
+        }
+        px[0] = static_cast<float>(comp.Color.r);
+        px[1] = static_cast<float>(comp.Color.g);
+        px[2] = static_cast<float>(comp.Color.b);
+        px[3] = static_cast<float>(comp.Alpha);
+      }
+    }
+  };
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned nthreads = this->NumberOfThreads > 0 ? static_cast<unsigned>(this->NumberOfThreads) : hw;
+  std::vector<std::thread> pool;
+  for (unsigned i = 1; i < nthreads; ++i)
+  {
+    pool.emplace_back(worker);
+  }
+  worker();
+  for (auto& t : pool)
+  {
+    t.join();
+  }
+  this->NumberOfIncompleteRays = incomplete;
+  this->NumberOfSegments = segmentsTotal;
+  if (this->NumberOfIncompleteRays > 0)
+  {
+    vtkWarningMacro(<< this->NumberOfIncompleteRays
+                    << " rays could not be completed; their pixels are magenta.");
+  }
+  return true;
+}
+
+void vtkFaceLinkedReferenceRenderer::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "ScalarMode: " << this->ScalarMode << "\n";
+  os << indent << "ArrayName: " << this->ArrayName << "\n";
+  os << indent << "MaximumStepLength: " << this->MaximumStepLength << "\n";
+  os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "NumberOfIncompleteRays: " << this->NumberOfIncompleteRays << "\n";
+}

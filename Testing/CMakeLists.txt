@@ -1,0 +1,4 @@
+add_subdirectory(Cxx)
+if (FACELINKED_WRAP_PYTHON)
+  add_subdirectory(Python)
+endif ()

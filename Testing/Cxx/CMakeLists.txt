@@ -1,0 +1,14 @@
+# Core tests: plain C++ against the VTK-free core (no VTK at all).
+foreach (t TestFaceLinkedCore TestFaceLinkedTraversal)
+  add_executable(${t} ${t}.cxx $<TARGET_OBJECTS:FaceLinkedCore>)
+  target_link_libraries(${t} PRIVATE FaceLinkedCore)
+  add_test(NAME core.${t} COMMAND ${t})
+endforeach ()
+
+# VTK-level tests of the filter and tracer (C++).
+add_executable(TestFaceLinkedGridFilter TestFaceLinkedGridFilter.cxx)
+target_link_libraries(TestFaceLinkedGridFilter PRIVATE
+  FaceLinked::FaceLinked VTK::IOXML VTK::IOLegacy VTK::FiltersCore VTK::FiltersGeometry
+  VTK::CommonDataModel VTK::RenderingCore)
+add_test(NAME vtk.TestFaceLinkedGridFilter
+  COMMAND TestFaceLinkedGridFilter "${CMAKE_SOURCE_DIR}/../shared/data/public")
