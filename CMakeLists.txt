@@ -49,7 +49,7 @@ endif ()
 set(facelinked_vtk_components
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem RenderingCore)
 set(facelinked_vtk_test_components
-  IOXML IOLegacy FiltersCore FiltersGeometry FiltersModeling TestingCore)
+  IOXML IOLegacy FiltersCore FiltersGeneral FiltersGeometry FiltersModeling TestingCore)
 if (FACELINKED_WRAP_PYTHON)
   list(APPEND facelinked_vtk_components Python WrappingPythonCore)
 endif ()

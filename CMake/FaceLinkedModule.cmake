@@ -8,7 +8,7 @@ set(classes
 
 vtk_module_add_module(FaceLinked::FaceLinked
   CLASSES ${classes}
-  SOURCES $<TARGET_OBJECTS:FaceLinkedCore>
+  SOURCES Filters/vtkFaceLinkedStructureArrays.cxx $<TARGET_OBJECTS:FaceLinkedCore>
   PRIVATE_HEADERS Filters/vtkFaceLinkedStructureArrays.h)
 vtk_module_include(FaceLinked::FaceLinked
   PUBLIC

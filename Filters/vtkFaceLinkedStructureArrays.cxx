@@ -417,14 +417,22 @@ bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::st
 
 bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
   std::vector<double>& points, std::string& why, std::string& warnings,
-  const std::function<void(double)>& progress)
+  const std::function<void(double)>& progress, bool* loaded)
 {
   points = PointsAsDouble(grid);
+  if (loaded)
+  {
+    *loaded = false;
+  }
   std::string loadWhy;
   if (grid->GetFieldData() && grid->GetFieldData()->GetAbstractArray(PlanesName))
   {
     if (Load(grid, s, loadWhy))
     {
+      if (loaded)
+      {
+        *loaded = true;
+      }
       return true;
     }
     warnings += "ignoring the attached face-linked structure (" + loadWhy + "); rebuilding it. ";

@@ -58,7 +58,7 @@ bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::st
 /// Returns false with the errors in `why`; warnings go to `warnings`.
 bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
   std::vector<double>& points, std::string& why, std::string& warnings,
-  const std::function<void(double)>& progress = {});
+  const std::function<void(double)>& progress = {}, bool* loaded = nullptr);
 
 } // namespace vtkFaceLinkedStructureArrays
 

@@ -139,6 +139,95 @@ void AddFaceToCellList(FaceLinkedStructure& s, FaceId f, std::int64_t c, Side si
   setLink(f, side, next, nextFlag);
 }
 
+// Copies cell c of `in` to `out` with repeated consecutive vertices of each
+// face collapsed and faces of fewer than 3 distinct vertices dropped.
+// Returns a description of what makes the cell unusable, or "".
+std::string CleanCell(const CellFaces& in, std::int64_t c, CellFaces& out)
+{
+  std::string problem;
+  std::vector<std::int64_t> face, sorted;
+  out.BeginCell(in.CellIds[c]);
+  for (std::int64_t f = in.CellFaceOffsets[c]; f < in.CellFaceOffsets[c + 1]; ++f)
+  {
+    face.clear();
+    for (std::int64_t k = in.FaceOffsets[f]; k < in.FaceOffsets[f + 1]; ++k)
+    {
+      const std::int64_t id = in.FaceVertices[k];
+      if (id < 0 || id >= in.NumberOfPoints)
+      {
+        problem = "names a point id out of range (" + std::to_string(id) + ")";
+      }
+      if (face.empty() || face.back() != id)
+      {
+        face.push_back(id);
+      }
+    }
+    while (face.size() > 1 && face.front() == face.back())
+    {
+      face.pop_back();
+    }
+    if (face.size() < 3)
+    {
+      continue; // a collapsed face has no area
+    }
+    sorted = face;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+    {
+      problem = "has a face that passes through one of its vertices twice";
+    }
+    out.AddFace(face.data(), static_cast<std::int64_t>(face.size()));
+  }
+  out.EndCell();
+  return problem;
+}
+
+// Largest distance of a vertex of cell c from the plane of one of its
+// faces: 0 for a flat (zero-volume) cell.
+double CellThickness(const CellFaces& cells, std::int64_t c)
+{
+  auto point = [&cells](std::int64_t id)
+  { return glm::dvec3(cells.Points[3 * id], cells.Points[3 * id + 1], cells.Points[3 * id + 2]); };
+  const std::int64_t fb = cells.CellFaceOffsets[c], fe = cells.CellFaceOffsets[c + 1];
+  const std::int64_t vb = cells.FaceOffsets[fb], ve = cells.FaceOffsets[fe];
+  std::vector<glm::dvec3> poly;
+  double thickness = 0.0;
+  for (std::int64_t f = fb; f < fe; ++f)
+  {
+    poly.clear();
+    for (std::int64_t k = cells.FaceOffsets[f]; k < cells.FaceOffsets[f + 1]; ++k)
+    {
+      poly.push_back(point(cells.FaceVertices[k]));
+    }
+    const glm::dvec3 n = NewellNormal(poly.data(), poly.size());
+    const double len = glm::length(n);
+    if (!(len > 0.0))
+    {
+      continue;
+    }
+    for (std::int64_t k = vb; k < ve; ++k)
+    {
+      thickness = std::max(thickness, std::abs(glm::dot(n / len, point(cells.FaceVertices[k]) - poly[0])));
+    }
+  }
+  return thickness;
+}
+
+double CellDiameter(const CellFaces& cells, std::int64_t c)
+{
+  const std::int64_t vb = cells.FaceOffsets[cells.CellFaceOffsets[c]];
+  const std::int64_t ve = cells.FaceOffsets[cells.CellFaceOffsets[c + 1]];
+  glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
+  for (std::int64_t k = vb; k < ve; ++k)
+  {
+    const std::int64_t id = cells.FaceVertices[k];
+    const glm::dvec3 p(cells.Points[3 * id], cells.Points[3 * id + 1], cells.Points[3 * id + 2]);
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  return glm::length(hi - lo);
+}
+
 std::string CellName(const CellFaces& cells, std::int64_t i)
 {
   return "cell " + std::to_string(cells.CellIds[i]);
@@ -147,12 +236,24 @@ std::string CellName(const CellFaces& cells, std::int64_t i)
 } // namespace
 
 BuildResult BuildFaceLinkedStructure(
-  const CellFaces& cells, FaceLinkedStructure& s, const std::function<void(double)>& progress)
+  const CellFaces& input, FaceLinkedStructure& s, const std::function<void(double)>& progress)
 {
   const auto start = std::chrono::steady_clock::now();
   BuildResult result;
   s = FaceLinkedStructure();
-  const std::int64_t numCells = cells.NumberOfCells();
+  const std::int64_t numCells = input.NumberOfCells();
+  // Work on a cleaned copy: repeated consecutive vertices collapsed (CFD
+  // codes write wedges and pyramids as degenerate hexahedra), faces left
+  // with fewer than 3 vertices dropped.
+  CellFaces cells;
+  std::vector<std::string> cleanProblems(static_cast<std::size_t>(numCells));
+  cells.Clear();
+  cells.Points = input.Points;
+  cells.NumberOfPoints = input.NumberOfPoints;
+  for (std::int64_t c = 0; c < numCells; ++c)
+  {
+    cleanProblems[c] = CleanCell(input, c, cells);
+  }
   auto point = [&cells](std::int64_t id)
   { return glm::dvec3(cells.Points[3 * id], cells.Points[3 * id + 1], cells.Points[3 * id + 2]); };
   auto warn = [&result](const std::string& w)
@@ -170,8 +271,8 @@ BuildResult BuildFaceLinkedStructure(
   for (std::int64_t c = 0; c < numCells; ++c)
   {
     const std::int64_t fb = cells.CellFaceOffsets[c], fe = cells.CellFaceOffsets[c + 1];
-    std::string problem;
-    if (fe - fb < 4)
+    std::string problem = cleanProblems[c];
+    if (problem.empty() && fe - fb < 4)
     {
       problem = "has fewer than 4 faces";
     }
@@ -179,25 +280,10 @@ BuildResult BuildFaceLinkedStructure(
     for (std::int64_t f = fb; f < fe && problem.empty(); ++f)
     {
       const std::int64_t vb = cells.FaceOffsets[f], ve = cells.FaceOffsets[f + 1];
-      if (ve - vb < 3)
-      {
-        problem = "has a face with fewer than 3 vertices";
-        break;
-      }
       for (std::int64_t k = vb; k < ve; ++k)
       {
         const std::int64_t a = cells.FaceVertices[k];
         const std::int64_t b = cells.FaceVertices[k + 1 < ve ? k + 1 : vb];
-        if (a < 0 || a >= cells.NumberOfPoints || b < 0 || b >= cells.NumberOfPoints)
-        {
-          problem = "names a point id out of range";
-          break;
-        }
-        if (a == b)
-        {
-          problem = "has a face with a repeated vertex";
-          break;
-        }
         const glm::dvec3 p = point(a);
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
         {
@@ -227,6 +313,14 @@ BuildResult BuildFaceLinkedStructure(
         }
         k += run - 1;
       }
+    }
+    if (problem.empty() && CellThickness(cells, c) <= 1e-9 * CellDiameter(cells, c))
+    {
+      // All vertices in every face plane: a flat cell (zero volume). It has
+      // no inside to orient its planes by and contributes nothing to an
+      // image; without it rays cross the zero-width gap by the re-entry
+      // logic of the tracer.
+      problem = "has zero volume (all its vertices lie in one plane)";
     }
     if (!problem.empty())
     {
@@ -417,18 +511,11 @@ BuildResult BuildFaceLinkedStructure(
     }
   }
   // Convexity: every vertex of a cell lies on the inner side of each of the
-  // cell's face planes. Checked per face over the vertices of the cell(s) on
-  // its sides, gathered from the input face lists.
+  // cell's face planes, up to what the face's own non-planarity explains
+  // (a warped quad has vertices on both sides of its best-fit plane; that
+  // is reported as non-planarity, not as non-convexity).
   {
     std::vector<char> nonConvex(static_cast<std::size_t>(numCells), 0);
-    std::vector<std::int64_t> cellIndexById; // input id -> index in `cells`
-    std::unordered_map<std::int64_t, std::int64_t> indexOf;
-    indexOf.reserve(static_cast<std::size_t>(numCells));
-    for (std::int64_t c = 0; c < numCells; ++c)
-    {
-      indexOf.emplace(cells.CellIds[c], c);
-    }
-    std::vector<std::int64_t> cellFaces;
     for (std::int64_t c = 0; c < numCells; ++c)
     {
       if (!usable[c] || first[c] == NoFace)
@@ -450,10 +537,16 @@ BuildResult BuildFaceLinkedStructure(
       do
       {
         const glm::dvec4 pl = s.PlaneTowards(f, side);
+        double warp = 0.0;
+        for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
+        {
+          const glm::dvec3 p = point(s.VertexIds[k]) - s.Origin;
+          warp = std::max(warp, std::abs(glm::dot(glm::dvec3(pl), p) - pl.w));
+        }
         for (std::int64_t k = vb; k < ve && !nonConvex[c]; ++k)
         {
           const glm::dvec3 p = point(cells.FaceVertices[k]) - s.Origin;
-          if (glm::dot(glm::dvec3(pl), p) - pl.w < -tol)
+          if (glm::dot(glm::dvec3(pl), p) - pl.w < -(tol + 2.0 * warp))
           {
             nonConvex[c] = 1;
           }

@@ -262,8 +262,10 @@ TraceStatus FaceLinkedTracer::Trace(const glm::dvec3& originWorld, const glm::dv
     return TraceStatus::InvalidRay;
   }
   const glm::dvec3 o = originWorld - S.Origin;
-  // Ties between exit faces are decided within this distance (in t units).
-  const double tol = 1e-9 * (Diag + glm::length(o)) / vlen;
+  // Exit distances closer than this (in t units) are ties, decided by the
+  // face polygons. It covers the rounding of planes computed from different
+  // vertices of one geometric plane (hanging nodes), not real distances.
+  const double tol = 1e-10 * (Diag + glm::length(o)) / vlen;
   std::vector<Entry> entries;
   FindEntries(o, v, entries);
   double tEnd = -std::numeric_limits<double>::infinity();
@@ -367,12 +369,17 @@ TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, Fac
         FacePolygon(c.Face, poly);
         const double outside =
           DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face]));
-        // Prefer the polygon that holds x; among equals, the steeper face.
-        if (best == nullptr || outside < bestOutside - 1e-12 * Diag ||
-          (outside <= bestOutside + 1e-12 * Diag && c.Denom < best->Denom))
+        // Prefer the polygon that holds x (coplanar faces at a hanging
+        // node). Among faces that all hold it (x on a shared edge), prefer
+        // an interior face: wrongly stepping into a neighbour costs a
+        // zero-length segment, wrongly leaving the mesh loses the rest of
+        // the ray. Then the nearest plane, as figure 6 would choose.
+        const double inside = 1e-12 * Diag;
+        const double key = (outside <= inside ? 0.0 : outside) + (S.IsBoundary(c.Face) ? inside : 0.0);
+        if (best == nullptr || key < bestOutside || (key == bestOutside && c.T < best->T))
         {
           best = &c;
-          bestOutside = outside;
+          bestOutside = key;
         }
       }
       exit = best;

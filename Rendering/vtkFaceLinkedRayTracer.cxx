@@ -59,7 +59,8 @@ bool vtkFaceLinkedRayTracer::Prepare()
   }
   in.Tracer.reset();
   std::string why, warnings;
-  if (!vtkFaceLinkedStructureArrays::Obtain(in.Input, in.Structure, in.Points, why, warnings))
+  if (!vtkFaceLinkedStructureArrays::Obtain(
+        in.Input, in.Structure, in.Points, why, warnings, {}, &this->UsedAttachedStructure))
   {
     this->LastError = "cannot build the face-linked structure: " + why;
     vtkErrorMacro(<< this->LastError);

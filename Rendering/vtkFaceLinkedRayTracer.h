@@ -64,6 +64,12 @@ public:
    */
   bool Prepare();
 
+  /**
+   * Whether the last Prepare used the structure attached by
+   * vtkFaceLinkedGrid (true) or had to build one (false).
+   */
+  bool GetUsedAttachedStructure() const { return this->UsedAttachedStructure; }
+
 #if !defined(__VTK_WRAP__)
   /**
    * The core tracer (valid after a successful Prepare, until the input
@@ -83,6 +89,7 @@ private:
   struct vtkInternals;
   std::unique_ptr<vtkInternals> Internals;
   std::string LastError;
+  bool UsedAttachedStructure = false;
 };
 
 #endif

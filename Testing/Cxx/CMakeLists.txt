@@ -9,6 +9,7 @@ endforeach ()
 add_executable(TestFaceLinkedGridFilter TestFaceLinkedGridFilter.cxx)
 target_link_libraries(TestFaceLinkedGridFilter PRIVATE
   FaceLinked::FaceLinked VTK::IOXML VTK::IOLegacy VTK::FiltersCore VTK::FiltersGeometry
-  VTK::CommonDataModel VTK::RenderingCore)
+  VTK::CommonDataModel VTK::CommonCore VTK::FiltersGeneral VTK::RenderingCore)
 add_test(NAME vtk.TestFaceLinkedGridFilter
-  COMMAND TestFaceLinkedGridFilter "${CMAKE_SOURCE_DIR}/../shared/data/public")
+  COMMAND TestFaceLinkedGridFilter "${CMAKE_SOURCE_DIR}/../shared/data/public"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

@@ -20,6 +20,9 @@ Builders of *bad* input (``two_cubes_nonmanifold``, ``open_polyhedron``,
 ``nan_points_grid``, ``only_2d_cells``, ``empty_grid``) return what their name
 says and make no promise beyond that.
 
+Checks usable on any grid: ``cell_faces``, ``check_conformity``,
+``convexity_excursions``, ``nonconvex_cells``.
+
 Run this file to build every mesh and check it (``/usr/bin/python3``: the
 pyenv ``python3`` on PATH lacks VTK).
 """
@@ -47,8 +50,10 @@ from vtkmodules.vtkCommonDataModel import (
 
 # Repository root: this file lives in <root>/Testing/Python.
 REPO_ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-# Shared public data sit next to the checkout (see PLATFORM.md, "Data").
-PUBLIC_DATA_DIR = os.path.join(REPO_ROOT, "..", "shared", "data", "public")
+# Shared public data sit next to the checkout (see PLATFORM.md, "Data");
+# the CTest environment may point elsewhere with FACELINKED_SHARED_DATA.
+PUBLIC_DATA_DIR = os.environ.get("FACELINKED_SHARED_DATA") or os.path.join(
+    REPO_ROOT, "..", "shared", "data", "public")
 
 # Local hexahedron corner order (VTK_HEXAHEDRON) as integer offsets.
 _HEX_CORNERS = ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0),
@@ -596,7 +601,7 @@ def voronoi_box(n_seeds, seed=0):
     interior face appears in exactly its two cells with the same point set
     and opposite orientation, every boundary face lies on the box, every
     cell is closed, and the volumes sum to 1.  Points are random from
-    numpy's default_rng(seed); n_seeds = 500 takes about a second."""
+    numpy's default_rng(seed); n_seeds = 500 takes about 2 s."""
     rng = np.random.default_rng(seed)
     seeds = rng.random((n_seeds, 3))
     eps, tol = 1e-12, 1e-9
@@ -855,12 +860,17 @@ def check_conformity(grid):
     Returns a dict: faces (distinct point sets), boundary (used once),
     interior (used twice), overused (more than twice), same_orientation
     (interior faces stored with the same orientation in both cells; should be
-    0), open_cells (cells whose faces do not close up consistently) and
-    nonpositive (cells with volume <= 0)."""
+    0), open_cells (cells whose faces do not close up consistently),
+    nonpositive (cells with volume <= 0) and off_box (boundary faces not
+    lying in a plane of the grid's bounding box: 0 for box-shaped meshes,
+    where anything else is a crack between non-matching faces)."""
     P = _points(grid)
     use = {}
     rep = dict(faces=0, boundary=0, interior=0, overused=0, same_orientation=0,
-               open_cells=0, nonpositive=0)
+               open_cells=0, nonpositive=0, off_box=0)
+    if len(P):
+        lo, hi = np.nanmin(P, axis=0), np.nanmax(P, axis=0)
+        box_tol = 1e-9 * max(float(np.linalg.norm(hi - lo)), 1e-300)
     for i, faces in enumerate(cell_faces(grid)):
         if not faces:
             continue
@@ -874,6 +884,10 @@ def check_conformity(grid):
         rep["faces"] += 1
         if len(lst) == 1:
             rep["boundary"] += 1
+            p = P[lst[0]]
+            if not any(np.all(np.abs(p[:, a] - side[a]) <= box_tol)
+                       for a in range(3) for side in (lo, hi)):
+                rep["off_box"] += 1
         elif len(lst) == 2:
             rep["interior"] += 1
             a, b = lst
@@ -972,66 +986,69 @@ def _without_cells(grid, drop):
 def _main():
     import time
     from vtkmodules.vtkCommonDataModel import vtkCellTypes
-    good = {}
-    for name, t in (("TETRA", VTK_TETRA), ("HEXAHEDRON", VTK_HEXAHEDRON),
-                    ("VOXEL", VTK_VOXEL), ("WEDGE", VTK_WEDGE), ("PYRAMID", VTK_PYRAMID),
-                    ("PENTAGONAL_PRISM", VTK_PENTAGONAL_PRISM),
-                    ("HEXAGONAL_PRISM", VTK_HEXAGONAL_PRISM), ("POLYHEDRON", VTK_POLYHEDRON)):
-        good["single_cell(%s)" % name] = lambda t=t: single_cell(t)
-    good.update({
-        "hex_block(3,2,2)": lambda: hex_block(3, 2, 2),
-        "mixed_block()": mixed_block,
-        "voronoi_box(50)": lambda: voronoi_box(50),
-        "voronoi_box(500)": lambda: voronoi_box(500),
-        "hanging_node_mesh()": hanging_node_mesh,
-        "perturbed_hex_block(4,0.2)": lambda: perturbed_hex_block(4, 0.2),
-        "transformed(mixed,1e-6)": lambda: transformed(mixed_block(), 1e-6),
-        "transformed(mixed,1e6)": lambda: transformed(mixed_block(), 1e6),
-        "transformed(mixed,1,+1e6)": lambda: transformed(mixed_block(), 1.0, (1e6, 1e6, 1e6)),
-        "transformed(voronoi,1e-6,+1e6)": lambda: transformed(voronoi_box(50), 1e-6,
-                                                             (1e6, 1e6, 1e6)),
-        "concave_block()": concave_block,
-        "torus_mesh()": torus_mesh,
-    })
-    bad = {
-        "two_cubes_nonmanifold()": two_cubes_nonmanifold,
-        "open_polyhedron()": open_polyhedron,
-        "nan_points_grid()": nan_points_grid,
-        "only_2d_cells()": only_2d_cells,
-        "empty_grid()": empty_grid,
-    }
+    # (name, builder, box_shaped): in a box-shaped mesh every boundary face
+    # must lie on the bounding box, so a crack between non-matching interior
+    # faces cannot pass as boundary.
+    good = [("single_cell(%s)" % vtkCellTypes.GetClassNameFromTypeId(t)[3:],
+             lambda t=t: single_cell(t), t in (VTK_HEXAHEDRON, VTK_VOXEL))
+            for t in (VTK_TETRA, VTK_HEXAHEDRON, VTK_VOXEL, VTK_WEDGE, VTK_PYRAMID,
+                      VTK_PENTAGONAL_PRISM, VTK_HEXAGONAL_PRISM, VTK_POLYHEDRON)]
+    good += [
+        ("hex_block(3,2,2)", lambda: hex_block(3, 2, 2, (1, 2, 3), (0.5, 1, 2)), True),
+        ("mixed_block()", mixed_block, True),
+        ("voronoi_box(1)", lambda: voronoi_box(1), True),
+        ("voronoi_box(50)", lambda: voronoi_box(50), True),
+        ("voronoi_box(500)", lambda: voronoi_box(500), True),
+        ("hanging_node_mesh()", hanging_node_mesh, True),
+        ("perturbed_hex_block(4,0.25)", lambda: perturbed_hex_block(4, 0.25), True),
+        ("transformed(mixed,1e-6)", lambda: transformed(mixed_block(), 1e-6), True),
+        ("transformed(mixed,1e6)", lambda: transformed(mixed_block(), 1e6), True),
+        ("transformed(mixed,1,+1e6)",
+         lambda: transformed(mixed_block(), 1.0, (1e6, 1e6, 1e6)), True),
+        ("transformed(voronoi,1e-6,+1e6)",
+         lambda: transformed(voronoi_box(50), 1e-6, (1e6, 1e6, 1e6)), True),
+        ("concave_block()", concave_block, False),
+        ("torus_mesh()", torus_mesh, False),
+    ]
+    bad = [
+        ("two_cubes_nonmanifold()", two_cubes_nonmanifold),
+        ("open_polyhedron()", open_polyhedron),
+        ("nan_points_grid()", nan_points_grid),
+        ("only_2d_cells()", only_2d_cells),
+        ("empty_grid()", empty_grid),
+    ]
     failures = 0
-    for name, build in list(good.items()) + list(bad.items()):
+    for name, build, box_shaped in good + [(n, b, None) for n, b in bad]:
         t0 = time.perf_counter()
         g = build()
         dt = time.perf_counter() - t0
         types = ", ".join("%s:%d" % (vtkCellTypes.GetClassNameFromTypeId(t)[3:], c)
                           for t, c in sorted(_cell_type_counts(g).items()))
-        line = "%-30s cells %6d points %6d  [%s]  %.2fs" % (
+        line = "%-30s cells %5d points %5d [%s] %.2fs" % (
             name, g.GetNumberOfCells(), g.GetNumberOfPoints(), types, dt)
-        if name in good:
-            if name == "torus_mesh()":
-                # Check the torus without its 30 known flat tets, whose
-                # orientation (and that of their faces) is undefined.
-                flat = _flat_tets(g)
-                line += "  flat tets %d" % len(flat)
-                g = _without_cells(g, flat)
-            rep = check_conformity(g)
-            ok = (rep["overused"] == 0 and rep["same_orientation"] == 0
-                  and rep["open_cells"] == 0 and rep["nonpositive"] == 0)
-            # Exact reproduction of the affine pscalar at the points.
-            # Exact reproduction of the affine pscalar at the points; a 1e6
-            # offset on 1e-6 cells leaves float64 ~1e-4 of a cell, and the
-            # affine reference cancels ~1e12 against ~1e12.
-            tol = 1e-3 if "1e-6,+1e6" in name else 1e-9
-            pv = vtk_to_numpy(g.GetPointData().GetArray("pscalar"))
-            ok = ok and np.allclose(pv, pscalar_reference(g, _points(g)), atol=tol)
-            nc, warped, _ = nonconvex_cells(g)
-            line += "  faces %d interior %d nonconvex %d (warped %d)  %s" % (
-                rep["faces"], rep["interior"], len(nc), len(warped), "OK" if ok else "FAIL")
-            failures += not ok
-        else:
-            line += "  (bad input) " + str(check_conformity(g))
+        if box_shaped is None:
+            print(line + "  (bad input) " + str(check_conformity(g)))
+            continue
+        if name == "torus_mesh()":
+            # Check the torus without its 30 known flat tets, whose
+            # orientation (and that of their faces) is undefined.
+            flat = _flat_tets(g)
+            line += " flat tets %d," % len(flat)
+            g = _without_cells(g, flat)
+        rep = check_conformity(g)
+        ok = (rep["overused"] == 0 and rep["same_orientation"] == 0
+              and rep["open_cells"] == 0 and rep["nonpositive"] == 0
+              and (rep["off_box"] == 0 or not box_shaped))
+        # The affine pscalar at the points.  A 1e6 offset on 1e-6 cells
+        # leaves float64 ~1e-4 of a cell, and the affine reference then
+        # cancels ~1e12 against ~1e12.
+        tol = 1e-3 if "1e-6,+1e6" in name else 1e-9
+        pv = vtk_to_numpy(g.GetPointData().GetArray("pscalar"))
+        ok = ok and np.allclose(pv, pscalar_reference(g, _points(g)), atol=tol)
+        nc, warped, _ = nonconvex_cells(g)
+        line += " faces %d interior %d nonconvex %d (warped only %d)  %s" % (
+            rep["faces"], rep["interior"], len(nc), len(warped), "OK" if ok else "FAIL")
+        failures += not ok
         print(line)
     # Expected defects of the bad inputs.
     assert check_conformity(two_cubes_nonmanifold())["overused"] == 1

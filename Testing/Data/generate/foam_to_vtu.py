@@ -8,7 +8,7 @@ time step's internal mesh with vtkOpenFOAMReader, polyhedra kept as
 VTK_POLYHEDRON (DecomposePolyhedra off), the field as cell data plus its
 cell-to-point interpolation as point data, and writes a binary, zlib
 compressed, appended .vtu holding only that field.  Coordinates are written
-unchanged (OpenFOAM's metres, float64).
+unchanged (OpenFOAM's metres) in the reader's float32, as is the field.
 
 Must run with this machine's VTK 9.2 (/usr/bin/python3): polyhedral .vtu
 files written by VTK >= 9.4 lose their faces in VTK 9.1/9.2 readers.
@@ -53,7 +53,6 @@ def read_case(case, field):
     r.DecomposePolyhedraOff()
     r.CreateCellToPointOn()
     r.ReadZonesOff()
-    r.Use64BitFloatsOn()
     for i in range(r.GetNumberOfPatchArrays()):
         name = r.GetPatchArrayName(i)
         r.SetPatchArrayStatus(name, 1 if name == "internalMesh" else 0)

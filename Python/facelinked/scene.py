@@ -1,0 +1,209 @@
+"""Scene helpers shared by the CLI, the tests and the benchmarks: reading
+meshes, a default transfer function and camera, and the CPU reference
+rendering written to PNG.
+
+Assumptions (stated, not hidden):
+- The default transfer function maps the array's range to a cool-to-warm
+  colour ramp (linear RGB through three nodes) and to an opacity ramp from
+  0 to 0.6; the ScalarOpacityUnitDistance is 1/20 of the grid's diagonal.
+- The default camera looks at the centre of the bounds from azimuth 30 and
+  elevation 20 degrees after vtkRenderer.ResetCamera(bounds).
+- Images are composited over the renderer's background (default dark grey).
+"""
+
+import os
+
+from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction, vtkImageData
+from vtkmodules.vtkRenderingCore import (
+    vtkColorTransferFunction,
+    vtkRenderer,
+    vtkVolume,
+    vtkVolumeProperty,
+)
+
+from . import vtkFaceLinkedReferenceRenderer
+
+BACKGROUND = (0.1, 0.1, 0.12)
+
+SCALAR_MODES = {
+    "default": 0,  # VTK_SCALAR_MODE_DEFAULT
+    "point": 3,  # VTK_SCALAR_MODE_USE_POINT_FIELD_DATA
+    "cell": 4,  # VTK_SCALAR_MODE_USE_CELL_FIELD_DATA
+}
+
+
+def read_mesh(path):
+    """Reads a vtkUnstructuredGrid from .vtu, legacy .vtk, or an OpenFOAM
+    case (a directory with system/controlDict, or the controlDict itself;
+    polyhedra are kept as VTK_POLYHEDRON). Raises ValueError with a clear
+    message for anything else."""
+    if not os.path.exists(path):
+        raise ValueError(f"no such file or directory: {path}")
+    lower = path.lower()
+    if lower.endswith(".vtu"):
+        from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+
+        reader = vtkXMLUnstructuredGridReader()
+    elif lower.endswith(".vtk"):
+        from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+
+        reader = vtkUnstructuredGridReader()
+    elif os.path.isdir(path) or os.path.basename(path) == "controlDict":
+        return _read_openfoam(path)
+    else:
+        raise ValueError(f"unsupported mesh file (use .vtu, .vtk or an OpenFOAM case): {path}")
+    reader.SetFileName(path)
+    reader.Update()
+    grid = reader.GetOutput()
+    if grid is None or not grid.IsA("vtkUnstructuredGrid"):
+        raise ValueError(f"{path} does not hold an unstructured grid")
+    if grid.GetNumberOfCells() == 0:
+        raise ValueError(f"{path} has no cells (is it a valid mesh file?)")
+    return grid
+
+
+def _read_openfoam(path):
+    from vtkmodules.vtkIOGeometry import vtkOpenFOAMReader
+    from vtkmodules.vtkCommonDataModel import vtkUnstructuredGrid
+
+    control = path if os.path.basename(path) == "controlDict" else os.path.join(path, "system", "controlDict")
+    if not os.path.exists(control):
+        raise ValueError(f"{path} is not an OpenFOAM case (no system/controlDict)")
+    reader = vtkOpenFOAMReader()
+    reader.SetFileName(control)
+    reader.DecomposePolyhedraOff()
+    reader.CreateCellToPointOn()
+    reader.UpdateInformation()
+    times = reader.GetTimeValues()
+    if times is not None and times.GetNumberOfTuples() > 0:
+        reader.UpdateTimeStep(times.GetValue(times.GetNumberOfTuples() - 1))
+    reader.Update()
+    block = reader.GetOutput().GetBlock(0)
+    if block is None or not isinstance(block, vtkUnstructuredGrid):
+        raise ValueError(f"{path}: no internal mesh found")
+    grid = vtkUnstructuredGrid()
+    grid.ShallowCopy(block)
+    return grid
+
+
+def pick_array(grid, name=None):
+    """Returns (name, association) of the array to render: the named one, or
+    the active point scalars, else the first point array, else the first
+    cell array. association is 'point' or 'cell'."""
+    pd, cd = grid.GetPointData(), grid.GetCellData()
+    if name:
+        if pd.GetArray(name) is not None:
+            return name, "point"
+        if cd.GetArray(name) is not None:
+            return name, "cell"
+        raise ValueError(f"the mesh has no point or cell array named {name!r}")
+    for data, assoc in ((pd, "point"), (cd, "cell")):
+        if data.GetScalars() is not None and data.GetScalars().GetName():
+            return data.GetScalars().GetName(), assoc
+    for data, assoc in ((pd, "point"), (cd, "cell")):
+        for i in range(data.GetNumberOfArrays()):
+            arr = data.GetArray(i)
+            if arr is not None and arr.GetName() and not arr.GetName().startswith("vtk"):
+                return arr.GetName(), assoc
+    raise ValueError("the mesh has no scalar array to render")
+
+
+def array_range(grid, name, association):
+    data = grid.GetPointData() if association == "point" else grid.GetCellData()
+    return data.GetArray(name).GetRange(0)
+
+
+def diagonal(grid):
+    b = grid.GetBounds()
+    return ((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2) ** 0.5
+
+
+def default_property(lo, hi, unit_distance, max_opacity=0.6):
+    """Cool-to-warm colours and an opacity ramp over [lo, hi]."""
+    if hi <= lo:
+        hi = lo + 1.0
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(lo, 0.23, 0.30, 0.75)
+    color.AddRGBPoint(0.5 * (lo + hi), 0.87, 0.87, 0.87)
+    color.AddRGBPoint(hi, 0.71, 0.02, 0.15)
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(lo, 0.0)
+    opacity.AddPoint(hi, max_opacity)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(unit_distance)
+    prop.SetInterpolationTypeToLinear()
+    prop.ShadeOff()
+    return prop
+
+
+def default_renderer(grid, azimuth=30.0, elevation=20.0, parallel=False):
+    """A renderer whose camera frames the grid's bounds."""
+    ren = vtkRenderer()
+    ren.SetBackground(*BACKGROUND)
+    cam = ren.GetActiveCamera()
+    cam.SetParallelProjection(bool(parallel))
+    bounds = grid.GetBounds()
+    ren.ResetCamera(bounds)
+    cam.Azimuth(azimuth)
+    cam.Elevation(elevation)
+    cam.OrthogonalizeViewUp()
+    ren.ResetCamera(bounds)
+    ren.ResetCameraClippingRange(bounds)
+    return ren
+
+
+def reference_image(grid, renderer, prop, width, height, array=None, association="point",
+                    max_step=0.0, volume=None):
+    """Renders with vtkFaceLinkedReferenceRenderer; returns (vtkImageData
+    RGBA float premultiplied, the renderer object for its counters)."""
+    ref = vtkFaceLinkedReferenceRenderer()
+    ref.SetInputData(grid)
+    if array:
+        ref.SetScalarMode(SCALAR_MODES[association])
+        ref.SelectScalarArray(array)
+    ref.SetMaximumStepLength(max_step)
+    if volume is None:
+        volume = vtkVolume()
+        volume.SetProperty(prop)
+    image = vtkImageData()
+    if not ref.Render(renderer, volume, width, height, image):
+        raise RuntimeError("reference rendering failed (see the VTK error above)")
+    return image, ref
+
+
+def rgba_to_numpy(image):
+    """(height, width, 4) float array of a premultiplied RGBA vtkImageData."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    w, h, _ = image.GetDimensions()
+    return vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, 4)
+
+
+def composite_over(rgba, background=BACKGROUND):
+    """Premultiplied RGBA over an opaque background -> RGB float."""
+    import numpy as np
+
+    bg = np.asarray(background, dtype=float)
+    return rgba[..., :3] + (1.0 - rgba[..., 3:4]) * bg
+
+
+def write_png(rgb, path):
+    """Writes an (h, w, 3) float image in [0, 1] as an 8-bit PNG (row 0 at
+    the bottom, as VTK images are)."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkIOImage import vtkPNGWriter
+
+    h, w, _ = rgb.shape
+    data = np.clip(np.rint(rgb * 255.0), 0, 255).astype(np.uint8).reshape(-1, 3)
+    img = vtkImageData()
+    img.SetDimensions(w, h, 1)
+    arr = numpy_to_vtk(data, deep=True)
+    arr.SetName("PNG")
+    img.GetPointData().SetScalars(arr)
+    writer = vtkPNGWriter()
+    writer.SetFileName(path)
+    writer.SetInputData(img)
+    writer.Write()
