@@ -554,6 +554,17 @@ BuildResult BuildFaceLinkedStructure(
         s.Next(f, side);
       } while (f != first[c] && ++guard <= static_cast<std::size_t>(fe - fb));
       st.NonConvexCells += nonConvex[c];
+      if (nonConvex[c])
+      {
+        f = first[c];
+        side = firstSide[c];
+        guard = 0;
+        do
+        {
+          s.Flags[f] |= side == Side::Front ? FrontCellNonConvex : BackCellNonConvex;
+          s.Next(f, side);
+        } while (f != first[c] && ++guard <= static_cast<std::size_t>(fe - fb));
+      }
     }
   }
   const double topologyBytes = static_cast<double>(

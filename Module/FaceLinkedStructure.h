@@ -56,6 +56,11 @@ enum FlagBits : std::uint8_t
 {
   PhiIsFront = 1u << 0,  ///< phi: the front link's face has this cell in front
   BetaIsFront = 1u << 1, ///< beta: the back link's face has this cell in front
+  /// Beyond the paper: the cell in front of / behind this face is not convex.
+  /// The walk then tests the face polygons (a plane crossing need not be a
+  /// face crossing in a non-convex cell). Set on every face of such a cell.
+  FrontCellNonConvex = 1u << 2,
+  BackCellNonConvex = 1u << 3,
 };
 
 /// Cells given by their faces: the builder's input. Every cell is a list of
@@ -95,8 +100,9 @@ struct Statistics
   /// Largest distance of a face vertex from the face's plane, divided by the
   /// face's diameter (0 for planar faces).
   double MaxFaceNonPlanarity = 0.0;
-  /// Cells with a vertex more than 1e-6 cell diameters behind one of the
-  /// cell's own face planes. The tracer assumes convex cells.
+  /// Cells with a vertex more than 2e-6 cell diameters (plus what the face's
+  /// own warp explains) behind one of the cell's face planes. The tracer
+  /// handles them with polygon tests (see FrontCellNonConvex).
   std::int64_t NonConvexCells = 0;
   /// Faces named by more than two cells (non-manifold input).
   std::int64_t NonManifoldFaces = 0;
@@ -131,6 +137,10 @@ struct FaceLinkedStructure
     return (Flags[f] & bit) ? Side::Front : Side::Back;
   }
   std::int64_t Cell(FaceId f, Side s) const { return s == Side::Front ? FrontCell[f] : BackCell[f]; }
+  bool CellIsNonConvex(FaceId f, Side s) const
+  {
+    return (Flags[f] & (s == Side::Front ? FrontCellNonConvex : BackCellNonConvex)) != 0;
+  }
   /// Plane oriented towards the cell on side s of face f.
   glm::dvec4 PlaneTowards(FaceId f, Side s) const
   {

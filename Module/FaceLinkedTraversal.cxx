@@ -295,18 +295,96 @@ TraceStatus FaceLinkedTracer::Trace(const glm::dvec3& originWorld, const glm::dv
   return TraceStatus::Ok;
 }
 
+const FaceLinkedTracer::Candidate* FaceLinkedTracer::ConvexExit(const glm::dvec3& o,
+  const glm::dvec3& v, double t, double minT, double tol, const std::vector<Candidate>& candidates,
+  std::vector<glm::dvec3>& poly) const
+{
+  // Figure 6: the nearest plane. Near-ties are decided by the polygons.
+  const Candidate* exit = nullptr;
+  int tied = 0;
+  for (const Candidate& c : candidates)
+  {
+    if (c.T <= minT + tol)
+    {
+      ++tied;
+      exit = exit == nullptr || c.T < exit->T ? &c : exit;
+    }
+  }
+  if (tied < 2)
+  {
+    return exit;
+  }
+  const glm::dvec3 x = o + std::max(t, minT) * v;
+  const double inside = 1e-12 * Diag;
+  double bestKey = std::numeric_limits<double>::infinity();
+  const Candidate* best = nullptr;
+  for (const Candidate& c : candidates)
+  {
+    if (c.T > minT + tol)
+    {
+      continue;
+    }
+    poly.clear();
+    FacePolygon(c.Face, poly);
+    const double outside =
+      DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face]));
+    // Prefer the polygon that holds x (coplanar faces at a hanging node).
+    // Among faces that all hold it (x on a shared edge), prefer an interior
+    // face: wrongly stepping into a neighbour costs a zero-length segment,
+    // wrongly leaving the mesh loses the rest of the ray. Then the nearest
+    // plane, as figure 6 would choose.
+    const double key = (outside <= inside ? 0.0 : outside) + (S.IsBoundary(c.Face) ? inside : 0.0);
+    if (best == nullptr || key < bestKey || (key == bestKey && c.T < best->T))
+    {
+      best = &c;
+      bestKey = key;
+    }
+  }
+  return best;
+}
+
+const FaceLinkedTracer::Candidate* FaceLinkedTracer::NonConvexExit(const glm::dvec3& o,
+  const glm::dvec3& v, double t, double tol, const std::vector<Candidate>& candidates,
+  std::vector<glm::dvec3>& poly) const
+{
+  // A plane crossing is a face crossing only in a convex cell. Here the exit
+  // is the nearest crossing ahead whose polygon holds the hit point.
+  const Candidate* best = nullptr;
+  const Candidate* ahead = nullptr;
+  const Candidate* nearest = nullptr;
+  for (const Candidate& c : candidates)
+  {
+    nearest = nearest == nullptr || c.T < nearest->T ? &c : nearest;
+    if (c.T < t - tol)
+    {
+      continue; // a plane crossed behind the ray's position
+    }
+    ahead = ahead == nullptr || c.T < ahead->T ? &c : ahead;
+    if (best != nullptr && c.T >= best->T)
+    {
+      continue;
+    }
+    poly.clear();
+    FacePolygon(c.Face, poly);
+    const double size = PolygonDiameter(poly.data(), poly.size());
+    const glm::dvec3 x = o + std::max(t, c.T) * v;
+    if (DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face])) <= 1e-9 * size)
+    {
+      best = &c;
+    }
+  }
+  // No polygon holds its hit point (a ray along a face, or through a warped
+  // one): the nearest plane ahead, else the nearest at all.
+  return best ? best : (ahead ? ahead : nearest);
+}
+
 TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace,
   double tStart, double tMin, double tMax, double tol, std::int64_t& steps, double& tEnd,
   std::vector<RaySegment>& out) const
 {
-  struct Candidate
-  {
-    FaceId Face;
-    Side FaceSide;
-    double T, Denom;
-  };
   std::vector<Candidate> candidates;
   std::vector<glm::dvec3> poly;
+  std::vector<FaceId> zeroSteps; // faces crossed since t last advanced
 
   FaceId entryFace = startFace;
   Side entrySide = Side::Front; // side of entryFace the current cell is on
@@ -343,48 +421,40 @@ TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, Fac
     {
       return TraceStatus::NoExitFace;
     }
-    // Lines 24-34: the exit face. Near-ties are decided by the polygons.
-    const Candidate* exit = nullptr;
-    int tied = 0;
-    for (const Candidate& c : candidates)
+    // Lines 24-34: the exit face.
+    const Candidate* exit = S.CellIsNonConvex(entryFace, entrySide)
+      ? NonConvexExit(o, v, t, tol, candidates, poly)
+      : ConvexExit(o, v, t, minT, tol, candidates, poly);
+    // Zero-length steps can cycle where warped faces make neighbouring
+    // cells overlap or leave slivers of space (no convex cell holds the
+    // point): never cross a face twice at the same t; take the nearest
+    // other face instead.
+    if (std::find(zeroSteps.begin(), zeroSteps.end(), exit->Face) != zeroSteps.end())
     {
-      if (c.T <= minT + tol)
-      {
-        ++tied;
-        exit = exit == nullptr || c.T < exit->T ? &c : exit;
-      }
-    }
-    if (tied > 1)
-    {
-      const glm::dvec3 x = o + std::max(t, minT) * v;
-      double bestOutside = std::numeric_limits<double>::infinity();
-      const Candidate* best = nullptr;
+      const Candidate* other = nullptr;
       for (const Candidate& c : candidates)
       {
-        if (c.T > minT + tol)
+        if (std::find(zeroSteps.begin(), zeroSteps.end(), c.Face) == zeroSteps.end() &&
+          (other == nullptr || std::max(c.T, t) < std::max(other->T, t)))
         {
-          continue;
-        }
-        poly.clear();
-        FacePolygon(c.Face, poly);
-        const double outside =
-          DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face]));
-        // Prefer the polygon that holds x (coplanar faces at a hanging
-        // node). Among faces that all hold it (x on a shared edge), prefer
-        // an interior face: wrongly stepping into a neighbour costs a
-        // zero-length segment, wrongly leaving the mesh loses the rest of
-        // the ray. Then the nearest plane, as figure 6 would choose.
-        const double inside = 1e-12 * Diag;
-        const double key = (outside <= inside ? 0.0 : outside) + (S.IsBoundary(c.Face) ? inside : 0.0);
-        if (best == nullptr || key < bestOutside || (key == bestOutside && c.T < best->T))
-        {
-          best = &c;
-          bestOutside = key;
+          other = &c;
         }
       }
-      exit = best;
+      if (other == nullptr)
+      {
+        return TraceStatus::NoExitFace;
+      }
+      exit = other;
     }
     const double tExit = std::max(t, exit->T);
+    if (tExit > t + tol)
+    {
+      zeroSteps.clear();
+    }
+    else
+    {
+      zeroSteps.push_back(exit->Face);
+    }
     const std::int64_t cell = S.Cell(entryFace, entrySide);
     const double a = std::max(t, tMin), b = std::min(tExit, tMax);
     if (b > a)

@@ -17,6 +17,9 @@
 //     edges and vertices) are decided by the face polygon: the face whose
 //     polygon contains the exit point wins.
 //   - Exit distances are clamped to the entry distance, so t never decreases.
+//   - Non-convex cells (flagged by the builder): a plane crossing need not
+//     be a face crossing, so the exit is the nearest crossing ahead whose
+//     polygon holds the hit point. Convex cells keep the paper's rule.
 //   - Every loop is bounded; a ray that cannot be completed reports why.
 #ifndef FaceLinkedTraversal_h
 #define FaceLinkedTraversal_h
@@ -83,6 +86,17 @@ private:
     double T;
     FaceId Face;
   };
+  /// A face of the current cell the ray could leave through.
+  struct Candidate
+  {
+    FaceId Face;
+    Side FaceSide; ///< the current cell's side of Face
+    double T, Denom;
+  };
+  const Candidate* ConvexExit(const glm::dvec3& o, const glm::dvec3& v, double t, double minT,
+    double tol, const std::vector<Candidate>& candidates, std::vector<glm::dvec3>& poly) const;
+  const Candidate* NonConvexExit(const glm::dvec3& o, const glm::dvec3& v, double t, double tol,
+    const std::vector<Candidate>& candidates, std::vector<glm::dvec3>& poly) const;
   void FindEntries(const glm::dvec3& o, const glm::dvec3& v, std::vector<Entry>& entries) const;
   TraceStatus Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace, double tStart,
     double tMin, double tMax, double tol, std::int64_t& steps, double& tEnd,
