@@ -349,33 +349,39 @@ const FaceLinkedTracer::Candidate* FaceLinkedTracer::NonConvexExit(const glm::dv
 {
   // A plane crossing is a face crossing only in a convex cell. Here the exit
   // is the nearest crossing ahead whose polygon holds the hit point.
+  const double vlen = glm::length(v);
   const Candidate* best = nullptr;
-  const Candidate* ahead = nullptr;
+  const Candidate* closest = nullptr; // smallest relative miss of its polygon
+  double closestMiss = std::numeric_limits<double>::infinity();
   const Candidate* nearest = nullptr;
   for (const Candidate& c : candidates)
   {
     nearest = nearest == nullptr || c.T < nearest->T ? &c : nearest;
-    if (c.T < t - tol)
-    {
-      continue; // a plane crossed behind the ray's position
-    }
-    ahead = ahead == nullptr || c.T < ahead->T ? &c : ahead;
-    if (best != nullptr && c.T >= best->T)
-    {
-      continue;
-    }
     poly.clear();
     FacePolygon(c.Face, poly);
     const double size = PolygonDiameter(poly.data(), poly.size());
+    // Warped faces make neighbouring planes disagree by a fraction of a
+    // face: a crossing slightly behind the ray's position still counts.
+    if (c.T < t - tol - 0.05 * size / vlen)
+    {
+      continue;
+    }
     const glm::dvec3 x = o + std::max(t, c.T) * v;
-    if (DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face])) <= 1e-9 * size)
+    const double miss =
+      DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face])) / size;
+    if (miss <= 1e-9 && c.T >= t - tol && (best == nullptr || c.T < best->T))
     {
       best = &c;
     }
+    if (miss < closestMiss || (miss == closestMiss && c.T < closest->T))
+    {
+      closest = &c;
+      closestMiss = miss;
+    }
   }
-  // No polygon holds its hit point (a ray along a face, or through a warped
-  // one): the nearest plane ahead, else the nearest at all.
-  return best ? best : (ahead ? ahead : nearest);
+  // No polygon holds its hit point ahead (rays along faces, warped faces,
+  // corners): the face the ray comes closest to crossing.
+  return best ? best : (closest ? closest : nearest);
 }
 
 TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace,

@@ -1,0 +1,311 @@
+"""vtkFaceLinkedGrid: the structure for every supported cell type, generated
+polyhedral meshes, a real OpenFOAM mesh, the field-data layout, the .vtu
+round trip, progress, and bad input."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkCommand
+from vtkmodules.vtkCommonDataModel import (
+    VTK_HEXAGONAL_PRISM,
+    VTK_HEXAHEDRON,
+    VTK_PENTAGONAL_PRISM,
+    VTK_POLYHEDRON,
+    VTK_PYRAMID,
+    VTK_TETRA,
+    VTK_VOXEL,
+    VTK_WEDGE,
+)
+from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader, vtkXMLUnstructuredGridWriter
+
+import facelinked
+import facelinked_meshes as M
+from fltest import build, trace, tracer_for
+from facelinked import scene
+
+FACES_OF = {
+    VTK_TETRA: 4,
+    VTK_HEXAHEDRON: 6,
+    VTK_VOXEL: 6,
+    VTK_WEDGE: 5,
+    VTK_PYRAMID: 5,
+    VTK_PENTAGONAL_PRISM: 7,
+    VTK_HEXAGONAL_PRISM: 8,
+    VTK_POLYHEDRON: 12,  # the dodecahedron
+}
+
+
+def arrays(grid):
+    fd = grid.GetFieldData()
+    get = lambda name: vtk_to_numpy(fd.GetAbstractArray(name))  # noqa: E731
+    return {
+        "planes": get("FaceLinked.Planes"),
+        "links": get("FaceLinked.Links"),
+        "flags": get("FaceLinked.Flags"),
+        "offsets": get("FaceLinked.VertexOffsets"),
+        "ids": get("FaceLinked.VertexIds"),
+        "cells": get("FaceLinked.Cells"),
+        "origin": get("FaceLinked.Origin").reshape(3),
+    }
+
+
+def loops_visit_their_cells(a):
+    """Walks figure 4's TRAVERSEFACES from every face side: each loop must
+    close and visit exactly the faces whose Cells entry names that cell."""
+    none = 0xFFFFFFFF
+    links, flags, cells = a["links"], a["flags"], a["cells"]
+    expected = {}
+    for f, (front, back) in enumerate(cells):
+        expected.setdefault(int(front), set()).add(f)
+        if back >= 0:
+            expected.setdefault(int(back), set()).add(f)
+    for f in range(len(links)):
+        for side in (0, 1):  # 0 = front, 1 = back
+            cell = cells[f][side]
+            if cell < 0:
+                assert links[f][1] == none
+                continue
+            visited, face, s = set(), f, side
+            for _ in range(len(expected[cell]) + 1):
+                assert cells[face][s] == cell
+                visited.add(face)
+                nxt = links[face][s]
+                s = 0 if flags[face] & (1 << s) else 1  # bit 0 phi, bit 1 beta
+                face = int(nxt)
+                if face == f and s == side:
+                    break
+            else:
+                raise AssertionError(f"loop of cell {cell} from face {f} does not close")
+            assert visited == expected[cell]
+
+
+def centroid_side(grid, a):
+    """Signed distance of each face's front cell centroid to the face plane."""
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float) - a["origin"]
+    out = []
+    for f, plane in enumerate(a["planes"]):
+        cell = grid.GetCell(int(a["cells"][f][0]))
+        ids = [cell.GetPointId(k) for k in range(cell.GetNumberOfPoints())]
+        c = pts[ids].mean(axis=0)
+        out.append(plane[:3] @ c - plane[3])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("cell_type", sorted(FACES_OF))
+def test_single_cell(cell_type):
+    grid = M.single_cell(cell_type)
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    n = FACES_OF[cell_type]
+    assert f.GetNumberOfCells() == 1
+    assert f.GetNumberOfFaces() == n
+    assert f.GetNumberOfBoundaryFaces() == n
+    assert f.GetMinimumFacesPerCell() == n == f.GetMaximumFacesPerCell()
+    assert f.GetNumberOfNonConvexCells() == 0
+    assert f.GetMaximumFaceNonPlanarity() < 1e-9
+    out = f.GetOutput()
+    a = arrays(out)
+    assert np.all(a["links"][:, 1] == 0xFFFFFFFF)  # boundary faces: no back link
+    assert np.allclose(np.linalg.norm(a["planes"][:, :3], axis=1), 1.0)
+    assert np.all(centroid_side(out, a) > 0)  # planes face their cell
+    loops_visit_their_cells(a)
+    # A ray through the cell centre along x crosses exactly this cell, and
+    # its length matches the cell's extent along that line (convex cell).
+    tr = tracer_for(out)
+    b = out.GetBounds()
+    c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
+    n_seg, ids, segs = trace(tr, [b[0] - 1, c[1], c[2]], [1, 0, 0])
+    assert n_seg == 1 and ids[0] == 0 and segs[0, 1] > segs[0, 0]
+
+
+def test_hex_block_counts_and_orientation():
+    nx, ny, nz = 4, 3, 2
+    grid = M.hex_block(nx, ny, nz)
+    f, _ = build(grid)
+    assert f.GetBuildSucceeded()
+    assert f.GetNumberOfFaces() == (nx + 1) * ny * nz + nx * (ny + 1) * nz + nx * ny * (nz + 1)
+    assert f.GetNumberOfBoundaryFaces() == 2 * (nx * ny + ny * nz + nx * nz)
+    a = arrays(f.GetOutput())
+    interior = a["cells"][:, 1] >= 0
+    # Section 4.2: a face faces the cell with the lower index.
+    assert np.all(a["cells"][interior, 0] < a["cells"][interior, 1])
+    loops_visit_their_cells(a)
+
+
+@pytest.mark.parametrize("name, make", [
+    ("mixed", M.mixed_block),
+    ("voronoi", lambda: M.voronoi_box(150, seed=3)),
+    ("hanging", M.hanging_node_mesh),
+    ("perturbed", lambda: M.perturbed_hex_block(5, 0.2, seed=1)),
+    ("concave", M.concave_block),
+])
+def test_generated_meshes(name, make):
+    grid = make()
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfCells() == grid.GetNumberOfCells()
+    assert f.GetNumberOfSkippedCells() == 0
+    # Each interior face is in two cells' loops, a boundary face in one.
+    refs = f.GetAverageFacesPerCell() * f.GetNumberOfCells()
+    assert abs(refs - (2 * f.GetNumberOfFaces() - f.GetNumberOfBoundaryFaces())) < 0.5
+    a = arrays(f.GetOutput())
+    loops_visit_their_cells(a)
+    assert np.all(centroid_side(f.GetOutput(), a) > 0)
+    if name == "voronoi":
+        assert f.GetMinimumFacesPerCell() >= 4 and f.GetMaximumFacesPerCell() >= 12
+        assert f.GetMaximumVerticesPerFace() >= 7
+        assert f.GetNumberOfNonConvexCells() == 0
+    if name == "hanging":
+        assert f.GetMaximumFacesPerCell() == 9  # coarse cells: 4 coplanar quads on top
+        assert f.GetNumberOfNonConvexCells() == 0
+    if name == "perturbed":
+        assert f.GetMaximumFaceNonPlanarity() > 1e-3  # warped interior quads
+
+
+def test_openfoam_flange_default_dataset():
+    grid = scene.read_mesh(facelinked.DEFAULT_DATASET)
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfCells() == 16785
+    assert f.GetNumberOfSkippedCells() == 0
+    assert f.GetMaximumFacesPerCell() == 15
+    # polyDualMesh makes concave cells and warped faces: counted, warned.
+    assert f.GetNumberOfNonConvexCells() > 1000
+    assert f.GetMaximumFaceNonPlanarity() > 0.05
+    assert any("not convex" in w for w in msgs.warnings)
+    a = arrays(f.GetOutput())
+    nonconvex_faces = (a["flags"] & 0b1100) != 0
+    assert nonconvex_faces.any() and not nonconvex_faces.all()
+    loops_visit_their_cells(a)
+    stats = f.GetOutput().GetFieldData().GetArray("FaceLinked.Statistics")
+    names = [stats.GetComponentName(i) for i in range(stats.GetNumberOfComponents())]
+    assert names[:3] == ["Cells", "SkippedCells", "Faces"]
+    assert stats.GetComponent(0, 2) == f.GetNumberOfFaces()
+
+
+def test_vtu_round_trip_keeps_the_structure(tmp_path):
+    grid = M.voronoi_box(60, seed=5)
+    f, _ = build(grid)
+    path = str(tmp_path / "voronoi.vtu")
+    w = vtkXMLUnstructuredGridWriter()
+    w.SetFileName(path)
+    w.SetInputData(f.GetOutput())
+    assert w.Write() == 1
+    r = vtkXMLUnstructuredGridReader()
+    r.SetFileName(path)
+    r.Update()
+    back = r.GetOutput()
+    a0, a1 = arrays(f.GetOutput()), arrays(back)
+    for k in a0:
+        assert np.array_equal(a0[k], a1[k]), k
+    t0, t1 = tracer_for(f.GetOutput()), tracer_for(back)
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        o = np.array([0.5, 0.5, 0.5]) + rng.uniform(-0.3, 0.3, 3) - 3 * d
+        n0, c0, s0 = trace(t0, o, d)
+        n1, c1, s1 = trace(t1, o, d)
+        assert n0 == n1 > 0 and np.array_equal(c0, c1) and np.array_equal(s0, s1)
+    assert t1.GetUsedAttachedStructure()
+
+
+def test_progress_is_reported():
+    seen = []
+    f = facelinked.vtkFaceLinkedGrid()
+    f.AddObserver(vtkCommand.ProgressEvent, lambda o, e: seen.append(o.GetProgress()))
+    f.SetInputData(M.voronoi_box(80))
+    f.Update()
+    assert seen[0] == 0.0 and seen[-1] == 1.0
+    assert all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+def test_bad_input_nonmanifold():
+    f, msgs = build(M.two_cubes_nonmanifold())
+    assert not f.GetBuildSucceeded()
+    assert f.GetNumberOfNonManifoldFaces() == 1
+    assert len(msgs.errors) == 1 and "non-manifold" in msgs.errors[0]
+    assert "cell 0" in f.GetLastError() and "cell 2" in f.GetLastError()
+    assert f.GetOutput().GetNumberOfCells() == 0
+
+
+def test_bad_input_open_polyhedron():
+    grid = M.open_polyhedron()
+    f, msgs = build(grid)
+    assert f.GetNumberOfSkippedCells() == grid.GetNumberOfCells()
+    assert any("not closed" in w for w in msgs.warnings)
+    assert not f.GetBuildSucceeded() and msgs.errors
+
+
+def test_bad_input_nan_point():
+    f, msgs = build(M.nan_points_grid())
+    assert any("NaN" in w for w in msgs.warnings)
+    assert f.GetNumberOfSkippedCells() >= 1
+
+
+def test_bad_input_only_2d_cells():
+    grid = M.only_2d_cells()
+    f, msgs = build(grid)
+    assert not f.GetBuildSucceeded()
+    assert f.GetNumberOfSkippedCells() == grid.GetNumberOfCells()
+    assert len(msgs.warnings) == 1 and "not linear 3D cells" in msgs.warnings[0]
+    assert "no usable 3D cell" in f.GetLastError()
+
+
+def test_bad_input_empty_grid():
+    f, msgs = build(M.empty_grid())
+    assert not f.GetBuildSucceeded() and len(msgs.errors) == 1
+
+
+def test_tracer_on_bad_input_reports_instead_of_crashing():
+    tr = tracer_for(M.two_cubes_nonmanifold())
+    from fltest import Messages
+    Messages(tr)
+    n, _, _ = trace(tr, [-5, 0.5, 0.5], [1, 0, 0])
+    assert n == -1 and "cannot build" in tr.GetLastError()
+    tr = tracer_for(M.hex_block(2, 2, 2))
+    assert trace(tr, [0, 0, 0], [0, 0, 0])[0] == -1  # zero direction
+    assert "invalid ray" in tr.GetLastError()
+    assert trace(tr, [float("nan"), 0, 0], [1, 0, 0])[0] == -1
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "facelinked", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_cli_info_json():
+    r = run_cli("info", facelinked.DEFAULT_DATASET, "--json")
+    assert r.returncode == 0, r.stderr
+    stats = json.loads(r.stdout)
+    assert stats["cells"] == 16785 and stats["faces"] > stats["boundary_faces"] > 0
+    assert stats["faces_per_cell_max"] == 15
+    assert stats["bytes_per_face"] > 0
+
+
+def test_cli_rejects_missing_and_unsupported_files(tmp_path):
+    r = run_cli("info", str(tmp_path / "nope.vtu"))
+    assert r.returncode == 2 and "no such file" in r.stderr
+    bad = tmp_path / "mesh.stl"
+    bad.write_text("solid x\nendsolid x\n")
+    r = run_cli("info", str(bad))
+    assert r.returncode == 2 and "unsupported" in r.stderr
+
+
+def test_reads_openfoam_case_directory(tmp_path):
+    """read_mesh on something that is not an OpenFOAM case fails clearly."""
+    with pytest.raises(ValueError, match="not an OpenFOAM case"):
+        scene.read_mesh(str(tmp_path))
+
+
+def test_public_polyhedron_file():
+    path = os.path.join(M.PUBLIC_DATA_DIR, "polyhedron2pieces.vtu")
+    grid = scene.read_mesh(path)
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfCells() == 4

@@ -1,0 +1,287 @@
+"""vtkFaceLinkedRayTracer against independent references.
+
+For thousands of random rays per mesh: the sum of the segment lengths equals
+the chord through the boundary surface (VTK's surface filter, brute-force
+intersection), consecutive segments touch (or the gap lies outside the
+mesh), and the cell of every segment contains the segment's midpoint
+(winding number of VTK's own cell faces). Then the hard cases: rays through
+vertices, along edges, grazing faces, across hanging nodes, on meshes far
+from the origin and at tiny and huge scales. No ray may return -1."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+import facelinked
+import facelinked_meshes as M
+from facelinked import scene
+from fltest import CellWinding, SurfaceChords, box_chord, build, diagonal, trace, tracer_for
+
+
+def public(name):
+    return scene.read_mesh(os.path.join(M.PUBLIC_DATA_DIR, name))
+
+
+# name -> (builder, rays, relative chord tolerance).
+MESHES = {
+    "hex_block": (lambda: M.hex_block(5, 4, 3), 2000, 1e-9),
+    "mixed_block": (M.mixed_block, 2000, 1e-9),
+    "voronoi": (lambda: M.voronoi_box(150, seed=11), 2000, 1e-9),
+    "hanging_nodes": (M.hanging_node_mesh, 2000, 1e-9),
+    "perturbed_hexes": (lambda: M.perturbed_hex_block(6, 0.2, seed=4), 2000, 1e-9),
+    "concave_u": (M.concave_block, 2000, 1e-9),
+    "torus": (M.torus_mesh, 2000, 1e-9),
+    "spx": (lambda: public("spx.vtk"), 2000, 1e-9),
+    "voronoi_tiny": (lambda: M.transformed(M.voronoi_box(80, seed=2), scale=1e-6), 1000, 1e-9),
+    "voronoi_huge": (lambda: M.transformed(M.voronoi_box(80, seed=2), scale=1e6), 1000, 1e-9),
+    "voronoi_far": (lambda: M.transformed(M.voronoi_box(80, seed=2), offset=(1e6, -1e6, 1e6)), 1000, 1e-9),
+    # Projected onto their planes, neighbouring warped polygons no longer
+    # share edges exactly: rays near those edges see a slightly different
+    # surface, hence 1e-5 here (measured: median 0, max 9e-7).
+    "flange": (lambda: scene.read_mesh(facelinked.DEFAULT_DATASET), 2000, 1e-5),
+}
+# Meshes whose boundary faces are warped: their chords are compared with the
+# boundary polygons projected onto their own planes (the structure's model
+# of a warped face); VTK's triangulation of them differs by up to the warp.
+WARPED_BOUNDARY = {"flange"}
+
+
+@pytest.fixture(scope="module", params=sorted(MESHES))
+def mesh(request):
+    make, rays, tol = MESHES[request.param]
+    grid = make()
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    out = f.GetOutput()
+    return request.param, out, rays, tol
+
+
+def random_rays(grid, count, seed):
+    """Rays from outside the bounds, aimed at points spread over the bounds."""
+    rng = np.random.default_rng(seed)
+    b = np.array(grid.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    for _ in range(count):
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        target = lo + (hi - lo) * rng.uniform(-0.05, 1.05, 3)
+        yield target - 2.0 * diag * d, d
+
+
+def test_random_rays(mesh):
+    name, grid, count, tol = mesh
+    tracer = tracer_for(grid)
+    chords = SurfaceChords(grid, planarize=name in WARPED_BOUNDARY)
+    vtk_chords = SurfaceChords(grid) if name in WARPED_BOUNDARY else chords
+    vtk_errors = []
+    winding = CellWinding(grid)
+    diag = diagonal(grid)
+    failed = compared = wrong_cells = checked_cells = bad_gaps = 0
+    errors = []
+    for i, (o, d) in enumerate(random_rays(grid, count, seed=7)):
+        n, cells, segs = trace(tracer, o, d)
+        if n < 0:
+            failed += 1
+            continue
+        chord = chords.chord(o, d)
+        total = (segs[:, 1] - segs[:, 0]).sum()
+        if chord is not None:
+            compared += 1
+            errors.append(abs(total - chord) / diag)
+        if vtk_chords is not chords and vtk_chords.chord(o, d) is not None:
+            vtk_errors.append(abs(total - vtk_chords.chord(o, d)) / diag)
+        for k in range(1, n):
+            gap = segs[k, 0] - segs[k - 1, 1]
+            if gap < -1e-12 * diag:
+                bad_gaps += 1  # overlap
+            elif gap > 1e-9 * diag:
+                # A gap must be outside the mesh: the surface is crossed there.
+                hits = chords.hits(o, d)
+                inside = np.searchsorted(hits, segs[k - 1, 1] + 0.5 * gap) % 2 == 1
+                bad_gaps += int(inside)
+        if i < 300:  # point location is slow in Python: a subset
+            for c, (t0, t1) in zip(cells, segs):
+                if t1 - t0 < 1e-6 * diag:
+                    continue
+                checked_cells += 1
+                mid = o + 0.5 * (t0 + t1) * d
+                if winding.winding(c, mid) < 0.5 and not winding.near_warped_face(c, mid):
+                    wrong_cells += 1
+    errors = np.array(errors)
+    print(f"{name}: {count} rays, {failed} failed, {compared} chords compared, median/max "
+          f"chord error {np.median(errors):.2e}/{errors.max():.2e} of the diagonal, "
+          f"{wrong_cells}/{checked_cells} wrong cells, {bad_gaps} bad gaps")
+    if vtk_errors:
+        print(f"  against VTK's triangulation of the warped boundary: median/max "
+              f"{np.median(vtk_errors):.2e}/{np.max(vtk_errors):.2e}")
+    assert failed == 0
+    assert compared >= 0.95 * count
+    assert bad_gaps == 0
+    assert errors.max() < tol
+    assert wrong_cells == 0
+
+
+# --- hard cases --------------------------------------------------------------
+
+BOX_MESHES = {
+    "hex_block": lambda: M.hex_block(4, 4, 4),
+    "voronoi": lambda: M.voronoi_box(100, seed=1),
+    "hanging_nodes": M.hanging_node_mesh,
+    "perturbed_hexes": lambda: M.perturbed_hex_block(5, 0.25, seed=3),
+    "voronoi_far": lambda: M.transformed(M.voronoi_box(60, seed=4), offset=(1e6, 1e6, -1e6)),
+    "hanging_tiny": lambda: M.transformed(M.hanging_node_mesh(), scale=1e-6),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(BOX_MESHES))
+def box_mesh(request):
+    grid = BOX_MESHES[request.param]()
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    return request.param, f.GetOutput()
+
+
+def hard_rays(grid, rng, count):
+    """Rays through mesh vertices, along cell edges, grazing faces."""
+    pts = np.array([grid.GetPoint(i) for i in range(grid.GetNumberOfPoints())])
+    diag = diagonal(grid)
+    rays = []
+    for _ in range(count):
+        p = pts[rng.integers(len(pts))]
+        d = rng.normal(size=3)
+        rays.append(("vertex", p, d / np.linalg.norm(d)))
+    for _ in range(count):
+        cell = grid.GetCell(int(rng.integers(grid.GetNumberOfCells())))
+        e = cell.GetEdge(int(rng.integers(cell.GetNumberOfEdges())))
+        a, b = np.array(grid.GetPoint(e.GetPointId(0))), np.array(grid.GetPoint(e.GetPointId(1)))
+        d = (b - a) / np.linalg.norm(b - a)
+        rays.append(("edge", a + rng.uniform() * (b - a), d))
+    for _ in range(count):
+        cell = grid.GetCell(int(rng.integers(grid.GetNumberOfCells())))
+        face = cell.GetFace(int(rng.integers(cell.GetNumberOfFaces())))
+        q = np.array([grid.GetPoint(face.GetPointId(k)) for k in range(face.GetNumberOfPoints())])
+        n = np.cross(q[1] - q[0], q[2] - q[0])
+        n /= np.linalg.norm(n)
+        u = np.cross(n, rng.normal(size=3))
+        u /= np.linalg.norm(u)
+        d = u + rng.choice([0.0, 1e-12, -1e-9, 1e-6]) * n
+        rays.append(("grazing", q.mean(axis=0), d / np.linalg.norm(d)))
+    return [(kind, p - 2.0 * diag * d, d) for kind, p, d in rays]
+
+
+def test_hard_rays_on_box_meshes(box_mesh):
+    name, grid = box_mesh
+    b = np.array(grid.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    tracer = tracer_for(grid)
+    rng = np.random.default_rng(5)
+    worst = {}
+    failed = 0
+    for kind, o, d in hard_rays(grid, rng, 400):
+        n, cells, segs = trace(tracer, o, d)
+        if n < 0:
+            failed += 1
+            continue
+        # The exact box chord, and its sensitivity: a grazing ray's chord
+        # changes by e / sine for a positional error e at the boundary.
+        exact = box_chord(o, d, lo, hi, with_sines=True)
+        if exact is None or exact[0] == 0.0:
+            continue
+        exact, s0, s1 = exact
+        err = abs((segs[:, 1] - segs[:, 0]).sum() - exact) / diag
+        worst[kind] = max(worst.get(kind, 0.0), err * min(s0, s1))
+    print(f"{name}: failed {failed}, worst chord error x boundary sine by kind {worst}")
+    assert failed == 0
+    for kind, err in worst.items():
+        assert err < 1e-9, (kind, err)
+
+
+def test_hanging_node_lines():
+    """Rays perpendicular to the coarse/fine interface, exactly through the
+    hanging nodes and the lines between the four coplanar faces, and
+    through the middle of each coplanar face: the coarse cell must hand the
+    ray to the fine cell whose face holds the exit point."""
+    grid = M.hanging_node_mesh()
+    f, _ = build(grid)
+    out = f.GetOutput()
+    tracer = tracer_for(out)
+    winding = CellWinding(out)
+    b = np.array(out.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    count = 0
+    for axis in range(3):
+        others = [k for k in range(3) if k != axis]
+        for u in np.linspace(lo[others[0]], hi[others[0]], 17):
+            for v in np.linspace(lo[others[1]], hi[others[1]], 17):
+                o = np.zeros(3)
+                o[axis] = lo[axis] - 1.0
+                o[others[0]], o[others[1]] = u, v
+                d = np.zeros(3)
+                d[axis] = 1.0
+                n, cells, segs = trace(tracer, o, d)
+                assert n >= 0, tracer.GetLastError()
+                on_box = any(o[k] == lo[k] or o[k] == hi[k] for k in others)
+                if not on_box:
+                    total = (segs[:, 1] - segs[:, 0]).sum()
+                    assert abs(total - (hi[axis] - lo[axis])) < 1e-9 * diag
+                    for c, (t0, t1) in zip(cells, segs):
+                        mid = o + 0.5 * (t0 + t1) * d
+                        # On a lattice line the midpoint is on a cell face:
+                        # it must at least touch the cell named.
+                        assert winding.winding(c, mid) > 0.2
+                count += 1
+    assert count == 3 * 17 * 17
+
+
+def test_camera_inside_starts_in_the_containing_cell():
+    grid = M.voronoi_box(120, seed=8)
+    f, _ = build(grid)
+    out = f.GetOutput()
+    tracer = tracer_for(out)
+    winding = CellWinding(out)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        o = rng.uniform(0.05, 0.95, 3)
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        n, cells, segs = trace(tracer, o, d)
+        assert n > 0
+        assert abs(segs[0, 0]) < 1e-15  # starts at the origin, not at the boundary
+        assert winding.winding(cells[0], o + 0.5 * segs[0, 1] * d) > 0.5
+        assert abs(segs[-1, 1] - box_chord(o, d, [0, 0, 0], [1, 1, 1])) < 1e-12
+
+
+def test_rays_that_miss_return_zero_segments():
+    grid = M.hex_block(2, 2, 2)
+    f, _ = build(grid)
+    tracer = tracer_for(f.GetOutput())
+    assert trace(tracer, [-1, -1, -1], [-1, 0, 0])[0] == 0  # pointing away
+    assert trace(tracer, [5, 5, 5], [1, 1, 1])[0] == 0
+    assert trace(tracer, [-1, 5, 1], [1, 0, 0])[0] == 0  # passing beside
+
+
+def test_nonconvex_mesh_reentry():
+    """The U-shaped block: a ray across both arms leaves and re-enters."""
+    grid = M.concave_block()
+    f, _ = build(grid)
+    out = f.GetOutput()
+    tracer = tracer_for(out)
+    chords = SurfaceChords(out)
+    b = out.GetBounds()
+    found = 0
+    for y in np.linspace(b[2], b[3], 23)[1:-1]:
+        for z in np.linspace(b[4], b[5], 7)[1:-1]:
+            o = np.array([b[0] - 1.0, y, z])
+            d = np.array([1.0, 0.0, 0.0])
+            n, cells, segs = trace(tracer, o, d)
+            hits = chords.hits(o, d)
+            gaps = [segs[k, 0] - segs[k - 1, 1] for k in range(1, n) if segs[k, 0] - segs[k - 1, 1] > 1e-9]
+            found += len(gaps) > 0
+            assert abs((segs[:, 1] - segs[:, 0]).sum() - chords.chord(o, d)) < 1e-12
+            assert n == 0 or len(hits) >= 2 * (len(gaps) + 1) - 2  # entries and exits
+    assert found > 0, "no ray re-entered the U: the test mesh is not concave"
