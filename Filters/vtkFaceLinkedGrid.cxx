@@ -98,11 +98,9 @@ int vtkFaceLinkedGrid::RequestData(
     output->Initialize();
     return 1;
   }
-  if (st.NonConvexCells > 0)
-  {
-    vtkWarningMacro(<< st.NonConvexCells
-                    << " cells are not convex; rays through them may be wrong.");
-  }
+  // Non-convex cells are not an error: their faces are flagged and the
+  // tracers test face polygons there. They show in the statistics.
+  vtkDebugMacro(<< st.NonConvexCells << " cells are not convex.");
 
   output->ShallowCopy(input);
   // The structure's arrays are new; the input's field data is shared, so

@@ -19,7 +19,7 @@
  * |-----------------------------|--------------|----------------|---------|
  * | FaceLinked.Planes           | double       | F x 4 | n.x n.y n.z d: n.(x - Origin) - d = 0, unit n into the front cell |
  * | FaceLinked.Links            | unsigned int | F x 2 | front link, back link; 4294967295 = none (boundary faces have no back link) |
- * | FaceLinked.Flags            | uchar        | F x 1 | bit 0 phi, bit 1 beta: 1 = the linked face has this cell in front ("F") |
+ * | FaceLinked.Flags            | uchar        | F x 1 | bit 0 phi, bit 1 beta: 1 = the linked face has this cell in front ("F"); bit 2 / 3: the front / back cell is not convex |
  * | FaceLinked.VertexOffsets    | vtkIdType    | (F+1) x 1 | face f has vertices VertexIds[VertexOffsets[f] .. VertexOffsets[f+1]) |
  * | FaceLinked.VertexIds        | vtkIdType    | V x 1 | point ids of the output grid |
  * | FaceLinked.Cells            | vtkIdType    | F x 2 | front cell id, back cell id (-1 = none); attribution, not topology |
@@ -33,7 +33,10 @@
  * them; so are 3D cells that are not closed or have NaN points (each named).
  * Planes are oriented with the centroid of the cell that first names a face
  * (not with the input's vertex winding), so inconsistently wound polyhedra
- * work. Cells are assumed convex; non-convex cells are counted.
+ * work. Non-convex cells are counted and their faces flagged (Flags bits 2
+ * and 3): the tracers then test face polygons instead of planes alone.
+ * Flat (zero-volume) cells are skipped with a warning. Repeated consecutive
+ * vertices of a face are collapsed (degenerate hexahedra are fine).
  *
  * @warning Faces shared by more than two cells (non-manifold input) make the
  * build fail: an error names the face and its cells and the output is empty.

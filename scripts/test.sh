@@ -18,11 +18,14 @@ step() { # name, command...
 
 bash "$here/scripts/install-deps.sh" || { echo "dependency installation failed"; exit 1; }
 
+# Reports of an earlier run must not be counted again.
+rm -f "$here"/build/Testing/Python/junit-*.xml "$here"/build*/junit-ctest.xml
 cmake -S "$here" -B "$here/build" -G Ninja -DCMAKE_BUILD_TYPE=Release || exit 1
 cmake --build "$here/build" || exit 1
 cmake --install "$here/build" > /dev/null || exit 1
 
-step "ctest (core, VTK, Python)" ctest --test-dir "$here/build" --output-on-failure -j "$jobs"
+step "ctest (core, VTK, Python)" ctest --test-dir "$here/build" --output-on-failure -j "$jobs" \
+  --output-junit "$here/build/junit-ctest.xml"
 step "installed package imports in a clean environment" \
   bash -c 'cd /tmp && env -u PYTHONPATH -u LD_LIBRARY_PATH /usr/bin/python3 -c "
 import facelinked, sys
@@ -35,8 +38,36 @@ cmake -S "$here" -B "$here/build-sanitize" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDe
 cmake --build "$here/build-sanitize" > /dev/null || exit 1
 step "ctest under ASan+UBSan (C++ tests)" env ASAN_OPTIONS=detect_leaks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir "$here/build-sanitize" --output-on-failure -j "$jobs"
+  ctest --test-dir "$here/build-sanitize" --output-on-failure -j "$jobs" \
+  --output-junit "$here/build-sanitize/junit-ctest.xml"
 
+# Individual test counts: the pytest cases (their JUnit reports) and the
+# C++ test executables of both ctest runs (ctest's JUnit reports, without
+# the python.* entries, which are the pytest files).
+read -r n_pass n_fail < <(/usr/bin/python3 - "$here" <<'PY'
+import glob, sys, xml.etree.ElementTree as ET
+root = sys.argv[1]
+ok = bad = 0
+for f in glob.glob(root + "/build/Testing/Python/junit-*.xml"):
+    for s in ET.parse(f).getroot().iter("testsuite"):
+        n, e, fl, sk = (int(s.get(k, 0)) for k in ("tests", "errors", "failures", "skipped"))
+        ok += n - e - fl - sk
+        bad += e + fl
+for f in (root + "/build/junit-ctest.xml", root + "/build-sanitize/junit-ctest.xml"):
+    try:
+        cases = ET.parse(f).getroot().iter("testcase")
+    except (OSError, ET.ParseError):
+        continue
+    for c in cases:
+        if c.get("name", "").startswith("python."):
+            continue
+        failed = c.get("status") == "fail" or c.find("failure") is not None
+        bad += failed
+        ok += not failed
+print(ok, bad)
+PY
+)
 echo
-echo "$passed passed, $failed failed"
+echo "steps: $passed passed, $failed failed"
+echo "$n_pass passed, $((n_fail + failed)) failed"
 [ "$failed" -eq 0 ]

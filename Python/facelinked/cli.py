@@ -111,7 +111,7 @@ def main(argv=None):
     p.add_argument("--out", default="facelinked.png")
     p.add_argument("--backend", default="cpu", help="cpu (reference ray tracer)")
     p.add_argument("--azimuth", type=float, default=30.0)
-    p.add_argument("--elevation", type=float, default=20.0)
+    p.add_argument("--elevation", type=float, default=30.0)
     p.add_argument("--parallel", action="store_true", help="parallel projection")
     p.add_argument("--step", type=float, default=0.0,
                    help="longest integration step (world units; 0 = diagonal/1000)")

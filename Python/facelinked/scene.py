@@ -5,9 +5,10 @@ rendering written to PNG.
 Assumptions (stated, not hidden):
 - The default transfer function maps the array's range to a cool-to-warm
   colour ramp (linear RGB through three nodes) and to an opacity ramp from
-  0 to 0.6; the ScalarOpacityUnitDistance is 1/20 of the grid's diagonal.
+  0.05 to 0.6; the ScalarOpacityUnitDistance is 1/20 of the grid's diagonal
+  (the CLI's --opacity-scale multiplies it).
 - The default camera looks at the centre of the bounds from azimuth 30 and
-  elevation 20 degrees after vtkRenderer.ResetCamera(bounds).
+  elevation 30 degrees after vtkRenderer.ResetCamera(bounds), zoomed 1.2x.
 - Images are composited over the renderer's background (default dark grey).
 """
 
@@ -119,7 +120,8 @@ def diagonal(grid):
 
 
 def default_property(lo, hi, unit_distance, max_opacity=0.6):
-    """Cool-to-warm colours and an opacity ramp over [lo, hi]."""
+    """Cool-to-warm colours and an opacity ramp from 0.05 to max_opacity
+    over [lo, hi]."""
     if hi <= lo:
         hi = lo + 1.0
     color = vtkColorTransferFunction()
@@ -127,7 +129,7 @@ def default_property(lo, hi, unit_distance, max_opacity=0.6):
     color.AddRGBPoint(0.5 * (lo + hi), 0.87, 0.87, 0.87)
     color.AddRGBPoint(hi, 0.71, 0.02, 0.15)
     opacity = vtkPiecewiseFunction()
-    opacity.AddPoint(lo, 0.0)
+    opacity.AddPoint(lo, 0.05)
     opacity.AddPoint(hi, max_opacity)
     prop = vtkVolumeProperty()
     prop.SetColor(color)
@@ -138,8 +140,9 @@ def default_property(lo, hi, unit_distance, max_opacity=0.6):
     return prop
 
 
-def default_renderer(grid, azimuth=30.0, elevation=20.0, parallel=False):
-    """A renderer whose camera frames the grid's bounds."""
+def default_renderer(grid, azimuth=30.0, elevation=30.0, parallel=False, zoom=1.2):
+    """A renderer whose camera frames the grid's bounds (ResetCamera fits the
+    bounding sphere; zoom then tightens the frame)."""
     ren = vtkRenderer()
     ren.SetBackground(*BACKGROUND)
     cam = ren.GetActiveCamera()
@@ -150,6 +153,7 @@ def default_renderer(grid, azimuth=30.0, elevation=20.0, parallel=False):
     cam.Elevation(elevation)
     cam.OrthogonalizeViewUp()
     ren.ResetCamera(bounds)
+    cam.Zoom(zoom)
     ren.ResetCameraClippingRange(bounds)
     return ren
 

@@ -1,9 +1,15 @@
-# Python tests run with Debian's /usr/bin/python3 (it has vtkmodules) and
-# pytest, against the package in the build tree.
+# Python tests: one ctest test per pytest file (they run in parallel), each
+# under Debian's /usr/bin/python3 (it has vtkmodules) against the package in
+# the build tree. JUnit reports let scripts/test.sh count individual tests.
 find_program(FACELINKED_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-add_test(NAME python.pytest
-  COMMAND "${FACELINKED_SYSTEM_PYTHON}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}"
-  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
-set_tests_properties(python.pytest PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data/public"
-  TIMEOUT 1800)
+file(GLOB facelinked_pytest_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
+foreach (file IN LISTS facelinked_pytest_files)
+  get_filename_component(name "${file}" NAME_WE)
+  add_test(NAME python.${name}
+    COMMAND "${FACELINKED_SYSTEM_PYTHON}" -m pytest -q -p no:cacheprovider
+      "--junitxml=${CMAKE_CURRENT_BINARY_DIR}/junit-${name}.xml" "${file}"
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(python.${name} PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data/public"
+    TIMEOUT 1800)
+endforeach ()

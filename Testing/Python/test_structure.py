@@ -177,7 +177,7 @@ def test_openfoam_flange_default_dataset():
     # polyDualMesh makes concave cells and warped faces: counted, warned.
     assert f.GetNumberOfNonConvexCells() > 1000
     assert f.GetMaximumFaceNonPlanarity() > 0.05
-    assert any("not convex" in w for w in msgs.warnings)
+    assert not msgs.warnings  # concave cells are handled, not warned about
     a = arrays(f.GetOutput())
     nonconvex_faces = (a["flags"] & 0b1100) != 0
     assert nonconvex_faces.any() and not nonconvex_faces.all()

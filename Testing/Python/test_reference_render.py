@@ -1,0 +1,281 @@
+"""vtkFaceLinkedReferenceRenderer: exactness where the answer is known in
+closed form, accuracy against an independent numerical integration, step
+convergence, camera inside, parallel projection, volume matrices, the CLI
+and a regression baseline of the default image."""
+
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+from vtkmodules.vtkIOImage import vtkPNGReader
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkRenderingCore import (
+    vtkColorTransferFunction,
+    vtkRenderer,
+    vtkVolume,
+    vtkVolumeProperty,
+)
+
+import facelinked
+import facelinked_meshes as M
+from facelinked import scene
+from fltest import box_chord, build
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BASELINES = os.path.join(HERE, "..", "Data", "Baseline")
+
+
+def constant_property(a, rgb, unit):
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(-10.0, *rgb)
+    color.AddRGBPoint(10.0, *rgb)
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(-10.0, a)
+    opacity.AddPoint(10.0, a)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(unit)
+    return prop
+
+
+def camera_rays(cam, width, height):
+    """Pixel-centre rays derived from the camera's parameters (not from VTK's
+    matrices): (origins, unit directions), each (height, width, 3)."""
+    p = np.array(cam.GetPosition())
+    fwd = np.array(cam.GetFocalPoint()) - p
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, cam.GetViewUp())
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    aspect = width / height
+    x = (2.0 * (np.arange(width) + 0.5) / width - 1.0)[None, :, None]
+    y = (2.0 * (np.arange(height) + 0.5) / height - 1.0)[:, None, None]
+    if cam.GetParallelProjection():
+        s = cam.GetParallelScale()
+        origins = p + x * s * aspect * right + y * s * up
+        dirs = np.broadcast_to(fwd, origins.shape)
+    else:
+        h = math.tan(math.radians(cam.GetViewAngle()) / 2.0)
+        d = fwd + x * h * aspect * right + y * h * up
+        dirs = d / np.linalg.norm(d, axis=2, keepdims=True)
+        origins = np.broadcast_to(p, dirs.shape)
+    return origins, dirs, fwd
+
+
+def render(grid, ren, prop, w, h, array=None, assoc="point", step=0.0, volume=None):
+    image, ref = scene.reference_image(grid, ren, prop, w, h, array, assoc, step, volume)
+    assert ref.GetNumberOfIncompleteRays() == 0
+    return scene.rgba_to_numpy(image).astype(float)
+
+
+def box_renderer(position, focal, view_up=(0, 0, 1), parallel=False, scale=1.5, clip=(0.01, 100.0)):
+    ren = vtkRenderer()
+    cam = ren.GetActiveCamera()
+    cam.SetPosition(*position)
+    cam.SetFocalPoint(*focal)
+    cam.SetViewUp(*view_up)
+    cam.SetParallelProjection(parallel)
+    cam.SetParallelScale(scale)
+    cam.SetClippingRange(*clip)
+    return ren
+
+
+@pytest.mark.parametrize("assoc", ["point", "cell"])
+@pytest.mark.parametrize("parallel", [False, True])
+def test_constant_opacity_is_exact(assoc, parallel):
+    """Constant transfer functions: alpha = 1 - (1 - a)^(L / u) per pixel with
+    the exact chord L, colour premultiplied."""
+    grid = M.hex_block(2, 2, 2)  # the box [0, 2]^3
+    out = build(grid)[0].GetOutput()
+    a, rgb, unit = 0.3, (1.0, 0.5, 0.25), 0.5
+    prop = constant_property(a, rgb, unit)
+    ren = box_renderer((5.0, -4.0, 3.0), (1.0, 1.0, 1.0), parallel=parallel, scale=1.6)
+    w, h = 48, 40
+    img = render(out, ren, prop, w, h, "pscalar" if assoc == "point" else "cscalar", assoc)
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    err = 0.0
+    for j in range(h):
+        for i in range(w):
+            L = box_chord(origins[j, i], dirs[j, i], (0, 0, 0), (2, 2, 2))
+            alpha = 1.0 - (1.0 - a) ** (L / unit)
+            expect = np.array([*(alpha * np.array(rgb)), alpha])
+            err = max(err, np.abs(img[j, i] - expect).max())
+    assert (img[..., 3] > 0.1).sum() > 0.3 * w * h  # the box fills the view
+    assert err < 1e-5, err
+
+
+def integrate_numerically(o, d, lo, hi, field, tf_opacity, tf_color, unit, n=4000):
+    """Emission-absorption along o + t d through the box, scalar from the
+    analytic field, by the midpoint rule on n steps (independent code)."""
+    t0, t1 = 0.0, math.inf
+    for k in range(3):
+        if d[k] != 0:
+            a, b = sorted(((lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]))
+            t0, t1 = max(t0, a), min(t1, b)
+    if t1 <= t0:
+        return np.zeros(4)
+    h = (t1 - t0) / n
+    t = t0 + (np.arange(n) + 0.5) * h
+    s = field(o[None, :] + t[:, None] * d[None, :])
+    alpha = 1.0 - (1.0 - tf_opacity(s)) ** (h / unit)
+    trans = np.concatenate([[1.0], np.cumprod(1.0 - alpha)[:-1]])
+    w = trans * alpha
+    return np.array([*(w[:, None] * tf_color(s)).sum(axis=0), w.sum()])
+
+
+def test_linear_point_field_matches_numerical_integration():
+    """Polyhedral cells (Voronoi), a field linear in space: mean value
+    coordinates reproduce it on every face, so the segment-linear model is
+    exact and the image must match a fine independent integration."""
+    grid = M.voronoi_box(60, seed=9)
+    out = build(grid)[0].GetOutput()
+    lo_s, hi_s = 0.0, 1.0
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(lo_s, 0.0, 0.2, 1.0)
+    color.AddRGBPoint(hi_s, 1.0, 0.1, 0.0)
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(lo_s, 0.05)
+    opacity.AddPoint(0.6, 0.5)
+    opacity.AddPoint(hi_s, 0.9)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(0.3)
+    ren = box_renderer((2.5, -1.8, 1.6), (0.5, 0.5, 0.5))
+    w, h = 24, 20
+    img = render(out, ren, prop, w, h, "pscalar", "point")
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    field = lambda x: M.pscalar_reference(out, x)  # noqa: E731
+    op = lambda s: np.interp(s, [0.0, 0.6, 1.0], [0.05, 0.5, 0.9])  # noqa: E731
+    col = lambda s: np.stack([np.interp(s, [0, 1], [0.0, 1.0]), np.interp(s, [0, 1], [0.2, 0.1]),  # noqa: E731
+                              np.interp(s, [0, 1], [1.0, 0.0])], axis=1)
+    err = 0.0
+    for j in range(h):
+        for i in range(w):
+            expect = integrate_numerically(origins[j, i], dirs[j, i], (0, 0, 0), (1, 1, 1),
+                                           field, op, col, 0.3)
+            err = max(err, np.abs(img[j, i] - expect).max())
+    print(f"max RGBA error against the numerical integration: {err:.2e}")
+    assert err < 2e-4, err
+
+
+def flange_scene():
+    grid = scene.read_mesh(facelinked.DEFAULT_DATASET)
+    out = build(grid)[0].GetOutput()
+    lo, hi = scene.array_range(out, "T", "point")
+    prop = scene.default_property(lo, hi, scene.diagonal(out) / 20.0)
+    ren = scene.default_renderer(out)
+    return out, ren, prop
+
+
+def test_step_refinement_converges_on_the_flange():
+    out, ren, prop = flange_scene()
+    diag = scene.diagonal(out)
+    coarse = render(out, ren, prop, 48, 48, "T", "point", step=diag / 250)
+    default = render(out, ren, prop, 48, 48, "T", "point")  # diag / 1000
+    fine = render(out, ren, prop, 48, 48, "T", "point", step=diag / 4000)
+    d_coarse, d_default = np.abs(coarse - fine).max(), np.abs(default - fine).max()
+    print(f"max change against diag/4000: diag/250 {d_coarse:.2e}, diag/1000 {d_default:.2e}")
+    assert d_default < 1e-3
+    # Midpoint rule: error ~ h^2, so 4x the step gives roughly 16x the error.
+    assert d_coarse > 4 * d_default
+
+
+def test_camera_inside_the_volume():
+    grid = M.hex_block(2, 2, 2)
+    out = build(grid)[0].GetOutput()
+    a, unit = 0.2, 0.4
+    prop = constant_property(a, (0.3, 0.6, 0.9), unit)
+    near = 0.05
+    ren = box_renderer((1.0, 0.9, 1.1), (3.0, 0.9, 1.1), clip=(near, 50.0))
+    ren.GetActiveCamera().SetViewAngle(60.0)
+    w, h = 32, 24
+    img = render(out, ren, prop, w, h, "cscalar", "cell")
+    origins, dirs, fwd = camera_rays(ren.GetActiveCamera(), w, h)
+    err = 0.0
+    for j in range(h):
+        for i in range(w):
+            d = dirs[j, i]
+            t_near = near / (d @ fwd)  # rays start at the near plane
+            L = box_chord(origins[j, i], d, (0, 0, 0), (2, 2, 2)) - t_near
+            expect = 1.0 - (1.0 - a) ** (L / unit)
+            err = max(err, abs(img[j, i, 3] - expect))
+    assert img[..., 3].min() > 0.3  # every pixel sees the volume around it
+    assert err < 1e-5, err
+
+
+def test_volume_matrix_is_honoured():
+    grid = M.voronoi_box(40, seed=1)
+    out = build(grid)[0].GetOutput()
+    prop = scene.default_property(0.0, 1.0, 0.2)
+    ren = box_renderer((2.5, -2.0, 1.5), (0.5, 0.5, 0.5))
+    base = render(out, ren, prop, 32, 32, "pscalar", "point")
+    # Move the volume by (10, 0, 0) and the camera with it.
+    vol = vtkVolume()
+    vol.SetProperty(prop)
+    vol.SetPosition(10.0, 0.0, 0.0)
+    moved = box_renderer((12.5, -2.0, 1.5), (10.5, 0.5, 0.5))
+    shifted = render(out, moved, prop, 32, 32, "pscalar", "point", volume=vol)
+    assert np.abs(base - shifted).max() < 1e-6
+    assert base[..., 3].max() > 0.2
+
+
+def test_point_and_cell_scalars_differ_and_modes_select():
+    grid = M.voronoi_box(40, seed=2)
+    out = build(grid)[0].GetOutput()
+    prop = scene.default_property(0.0, 1.0, 0.2)
+    ren = box_renderer((2.5, -2.0, 1.5), (0.5, 0.5, 0.5))
+    p = render(out, ren, prop, 24, 24, "pscalar", "point")
+    c = render(out, ren, prop, 24, 24, "cscalar", "cell")
+    assert np.abs(p - c).max() > 1e-3  # cell constants are not the linear field
+    assert np.abs(p - c).mean() < 0.05  # but close: same function sampled per cell
+
+
+def test_missing_array_is_a_clear_error():
+    grid = M.hex_block(1, 1, 1)
+    out = build(grid)[0].GetOutput()
+    with pytest.raises(RuntimeError, match="reference rendering failed"):
+        scene.reference_image(out, vtkRenderer(), scene.default_property(0, 1, 1), 8, 8,
+                              "nope", "point")
+
+
+def test_cli_render_writes_png(tmp_path):
+    out = tmp_path / "flange.png"
+    r = subprocess.run([sys.executable, "-m", "facelinked", "render", "--size", "64", "48",
+                        "--out", str(out), "--backend", "cpu"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "incomplete    0 rays" in r.stdout
+    reader = vtkPNGReader()
+    reader.SetFileName(str(out))
+    reader.Update()
+    assert reader.GetOutput().GetDimensions()[:2] == (64, 48)
+    px = vtk_to_numpy(reader.GetOutput().GetPointData().GetScalars())
+    bg = np.rint(np.array(scene.BACKGROUND) * 255)
+    assert (np.abs(px[:, :3] - bg).max(axis=1) > 10).sum() > 200  # the volume is visible
+
+
+def test_default_image_matches_baseline(tmp_path):
+    """Regression baseline of the CPU reference image of the embedded
+    default (160x160, CLI defaults). Fails when the baseline is missing."""
+    baseline = os.path.join(BASELINES, "flange_cpu_reference.png")
+    assert os.path.exists(baseline), f"missing baseline {baseline}"
+    out = tmp_path / "flange.png"
+    r = subprocess.run([sys.executable, "-m", "facelinked", "render", "--size", "160", "160",
+                        "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    images = []
+    for path in (baseline, str(out)):
+        reader = vtkPNGReader()
+        reader.SetFileName(path)
+        reader.Update()
+        images.append(vtk_to_numpy(reader.GetOutput().GetPointData().GetScalars()).astype(int))
+    diff = np.abs(images[0] - images[1])
+    print(f"baseline difference: max {diff.max()}, mean {diff.mean():.3f} (8-bit)")
+    assert images[0].shape == images[1].shape
+    assert diff.max() <= 3 and diff.mean() < 0.05
