@@ -122,8 +122,9 @@ ArrayT* Get(vtkFieldData* fd, const char* name, int comps, vtkIdType tuples, std
   ArrayT* typed = ArrayT::FastDownCast(a);
   if (typed == nullptr)
   {
+    vtkNew<ArrayT> expected;
     why = std::string(name) + " has type " + a->GetDataTypeAsString() + ", expected " +
-      ArrayT::New()->GetDataTypeAsString();
+      expected->GetDataTypeAsString();
     return nullptr;
   }
   if (typed->GetNumberOfComponents() != comps || (tuples >= 0 && typed->GetNumberOfTuples() != tuples))
@@ -391,7 +392,8 @@ bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::st
   for (vtkIdType f = 0; f < nf; ++f)
   {
     if (s.VertexOffsets[f + 1] - s.VertexOffsets[f] < 3 ||
-      s.FrontCell[f] < 0 || s.FrontCell[f] >= numCells || s.BackCell[f] >= numCells)
+      s.FrontCell[f] < 0 || s.FrontCell[f] >= numCells || s.BackCell[f] < facelinked::NoCell ||
+      s.BackCell[f] >= numCells)
     {
       why = "FaceLinked arrays are malformed at face " + std::to_string(f);
       return false;

@@ -14,19 +14,20 @@ namespace
 {
 
 template <typename T>
-T Interpolate(const std::vector<double>& xs, const std::vector<T>& ys, double s)
+T Interpolate(const std::vector<double>& xs, const std::vector<T>& ys, double s, bool clamp)
 {
-  if (xs.empty())
+  // NaN scalars (common in CFD output) are invisible, never an index.
+  if (xs.empty() || std::isnan(s))
   {
     return T(0.0);
   }
   if (s <= xs.front())
   {
-    return ys.front();
+    return clamp || s == xs.front() ? ys.front() : T(0.0);
   }
   if (s >= xs.back())
   {
-    return ys.back();
+    return clamp || s == xs.back() ? ys.back() : T(0.0);
   }
   const auto it = std::upper_bound(xs.begin(), xs.end(), s);
   const std::size_t i = static_cast<std::size_t>(it - xs.begin());
@@ -39,6 +40,10 @@ T Interpolate(const std::vector<double>& xs, const std::vector<T>& ys, double s)
 
 glm::dvec3 TransferFunction::Color(double s) const
 {
+  if (std::isnan(s) || (!ClampColor && !ColorTable.empty() && (s < TableLo || s > TableHi)))
+  {
+    return glm::dvec3(0.0);
+  }
   if (ColorTable.size() == 1)
   {
     return ColorTable.front();
@@ -52,12 +57,12 @@ glm::dvec3 TransferFunction::Color(double s) const
     const double w = c - static_cast<double>(i);
     return ColorTable[i] * (1.0 - w) + ColorTable[i + 1] * w;
   }
-  return Interpolate(ColorX, ColorY, s);
+  return Interpolate(ColorX, ColorY, s, ClampColor);
 }
 
 double TransferFunction::Opacity(double s) const
 {
-  return std::clamp(Interpolate(OpacityX, OpacityY, s), 0.0, 1.0);
+  return std::clamp(Interpolate(OpacityX, OpacityY, s, ClampOpacity), 0.0, 1.0);
 }
 
 void TransferFunction::Finalize()
@@ -83,9 +88,9 @@ void Compositor::Add(const glm::dvec3& c, double a, double length, double unitDi
 void Compositor::AddSegment(const TransferFunction& tf, double s0, double s1, double length,
   double unitDistance, double maxStep)
 {
-  if (length <= 0.0)
+  if (!(length > 0.0) || std::isnan(s0) || std::isnan(s1))
   {
-    return;
+    return; // a NaN end makes the whole segment transparent
   }
   if (s0 == s1)
   {

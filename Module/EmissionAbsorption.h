@@ -26,8 +26,9 @@
 namespace facelinked
 {
 
-/// A transfer function: colour (RGB) and opacity against the scalar value,
-/// both clamped outside their node range.
+/// A transfer function: colour (RGB) and opacity against the scalar value.
+/// Outside their node range both hold their end values (clamping, VTK's
+/// default) or are zero (clamping off). NaN scalars give zero.
 struct TransferFunction
 {
   /// Piecewise-linear colour nodes (used when ColorTable is empty).
@@ -39,6 +40,7 @@ struct TransferFunction
   double TableLo = 0.0, TableHi = 1.0;
   /// Piecewise-linear opacity nodes.
   std::vector<double> OpacityX, OpacityY;
+  bool ClampColor = true, ClampOpacity = true;
   /// Scalar values where either function has a node (sorted, unique).
   std::vector<double> Breakpoints;
 

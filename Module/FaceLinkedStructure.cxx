@@ -228,6 +228,105 @@ double CellDiameter(const CellFaces& cells, std::int64_t c)
   return glm::length(hi - lo);
 }
 
+// Orients the faces of cell c consistently: each edge is traversed in
+// opposite directions by its two faces, and the resulting Newell normals
+// point out of the cell (positive signed volume). Writes +1 or -1 per face
+// (in `sign`, indexed like cells.FaceOffsets) by which the face's listed
+// winding must be multiplied to point outward. Unlike "away from the
+// centroid", this is right for non-convex cells too. Returns "" or why the
+// faces cannot be oriented.
+std::string OrientCellFaces(const CellFaces& cells, std::int64_t c, std::vector<signed char>& sign)
+{
+  const std::int64_t fb = cells.CellFaceOffsets[c], fe = cells.CellFaceOffsets[c + 1];
+  struct Use
+  {
+    std::int64_t Lo, Hi, Face;
+    bool Forward; // traversed from Lo to Hi
+  };
+  std::vector<Use> uses;
+  for (std::int64_t f = fb; f < fe; ++f)
+  {
+    const std::int64_t vb = cells.FaceOffsets[f], ve = cells.FaceOffsets[f + 1];
+    for (std::int64_t k = vb; k < ve; ++k)
+    {
+      const std::int64_t a = cells.FaceVertices[k], b = cells.FaceVertices[k + 1 < ve ? k + 1 : vb];
+      uses.push_back({ std::min(a, b), std::max(a, b), f, a < b });
+    }
+    sign[f] = 0;
+  }
+  std::sort(uses.begin(), uses.end(), [](const Use& x, const Use& y)
+    { return x.Lo < y.Lo || (x.Lo == y.Lo && (x.Hi < y.Hi || (x.Hi == y.Hi && x.Face < y.Face))); });
+  // Closedness was checked: every edge has exactly two uses, adjacent here.
+  std::vector<std::vector<std::pair<std::int64_t, bool>>> adjacent(static_cast<std::size_t>(fe - fb));
+  for (std::size_t k = 0; k + 1 < uses.size(); k += 2)
+  {
+    const Use& u = uses[k];
+    const Use& w = uses[k + 1];
+    // Same direction: one of the two faces must be flipped.
+    const bool flip = u.Forward == w.Forward;
+    adjacent[u.Face - fb].emplace_back(w.Face, flip);
+    adjacent[w.Face - fb].emplace_back(u.Face, flip);
+  }
+  std::vector<std::int64_t> stack;
+  for (std::int64_t start = fb; start < fe; ++start)
+  {
+    if (sign[start] != 0)
+    {
+      continue;
+    }
+    sign[start] = 1;
+    stack.assign(1, start);
+    while (!stack.empty())
+    {
+      const std::int64_t f = stack.back();
+      stack.pop_back();
+      for (const auto& [g, flip] : adjacent[f - fb])
+      {
+        const signed char want = static_cast<signed char>(flip ? -sign[f] : sign[f]);
+        if (sign[g] == 0)
+        {
+          sign[g] = want;
+          stack.push_back(g);
+        }
+        else if (sign[g] != want)
+        {
+          return "has faces that cannot be oriented consistently (its surface is not orientable)";
+        }
+      }
+    }
+  }
+  // Outward or inward? The signed volume decides.
+  std::vector<glm::dvec3> poly;
+  double volume6 = 0.0;
+  for (std::int64_t f = fb; f < fe; ++f)
+  {
+    poly.clear();
+    for (std::int64_t k = cells.FaceOffsets[f]; k < cells.FaceOffsets[f + 1]; ++k)
+    {
+      const std::int64_t id = cells.FaceVertices[k];
+      poly.emplace_back(cells.Points[3 * id], cells.Points[3 * id + 1], cells.Points[3 * id + 2]);
+    }
+    // Relative to the first vertex of the cell, for accuracy far from 0.
+    glm::dvec3 fc(0.0);
+    for (const auto& p : poly)
+    {
+      fc += p;
+    }
+    fc /= static_cast<double>(poly.size());
+    const std::int64_t id0 = cells.FaceVertices[cells.FaceOffsets[fb]];
+    const glm::dvec3 ref(cells.Points[3 * id0], cells.Points[3 * id0 + 1], cells.Points[3 * id0 + 2]);
+    volume6 += sign[f] * glm::dot(fc - ref, NewellNormal(poly.data(), poly.size()));
+  }
+  if (volume6 < 0.0)
+  {
+    for (std::int64_t f = fb; f < fe; ++f)
+    {
+      sign[f] = static_cast<signed char>(-sign[f]);
+    }
+  }
+  return std::string();
+}
+
 std::string CellName(const CellFaces& cells, std::int64_t i)
 {
   return "cell " + std::to_string(cells.CellIds[i]);
@@ -266,6 +365,9 @@ BuildResult BuildFaceLinkedStructure(
 
   // Pass 1: decide which cells are usable and find the bounds of their points.
   std::vector<char> usable(static_cast<std::size_t>(numCells), 1);
+  // Per input face: +1 / -1, the winding that makes its normal point out of
+  // its cell (OrientCellFaces).
+  std::vector<signed char> outward(cells.FaceOffsets.size(), 0);
   glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
   std::vector<std::pair<std::int64_t, std::int64_t>> edges;
   for (std::int64_t c = 0; c < numCells; ++c)
@@ -314,6 +416,10 @@ BuildResult BuildFaceLinkedStructure(
         k += run - 1;
       }
     }
+    if (problem.empty())
+    {
+      problem = OrientCellFaces(cells, c, outward);
+    }
     if (problem.empty() && CellThickness(cells, c) <= 1e-9 * CellDiameter(cells, c))
     {
       // All vertices in every face plane: a flat cell (zero volume). It has
@@ -351,9 +457,7 @@ BuildResult BuildFaceLinkedStructure(
   s.Planes.reserve(expectedFaces);
   std::vector<FaceId> first(static_cast<std::size_t>(numCells), NoFace);
   std::vector<Side> firstSide(static_cast<std::size_t>(numCells), Side::Front);
-  // Per-cell sum of face centroids: the centroid of a convex cell's face
-  // centroids lies inside it, which orients the planes independently of the
-  // input's vertex winding.
+  // Per-cell centroid of the face centroids (the convexity check's scale).
   std::vector<glm::dvec3> cellCentre(static_cast<std::size_t>(numCells), glm::dvec3(0.0));
   std::vector<std::int64_t> sorted;
   std::vector<glm::dvec3> poly;
@@ -425,13 +529,9 @@ BuildResult BuildFaceLinkedStructure(
         {
           normal /= len;
         }
-        double d = glm::dot(normal, fc);
-        if (glm::dot(normal, centre - s.Origin) - d < 0.0)
-        {
-          normal = -normal;
-          d = -d;
-        }
-        s.Planes.emplace_back(normal, d);
+        // The face faces its first cell: the inward normal of that cell.
+        normal *= -static_cast<double>(outward[f]);
+        s.Planes.emplace_back(normal, glm::dot(normal, fc));
         s.FrontLink.push_back(NoFace);
         s.BackLink.push_back(NoFace);
         s.Flags.push_back(0);
@@ -446,6 +546,22 @@ BuildResult BuildFaceLinkedStructure(
       {
         s.BackCell[face] = cells.CellIds[c];
         AddFaceToCellList(s, face, c, Side::Back, first, firstSide);
+        // The second cell's outward normal must agree with the plane's
+        // normal (which points into the first cell); else the two cells
+        // overlap.
+        poly.clear();
+        for (std::int64_t k = vb; k < ve; ++k)
+        {
+          poly.push_back(point(cells.FaceVertices[k]) - s.Origin);
+        }
+        if (static_cast<double>(outward[f]) *
+            glm::dot(NewellNormal(poly.data(), poly.size()), glm::dvec3(s.Planes[face])) < 0.0)
+        {
+          ++result.Stats.OverlappingFaces;
+          warn("cells " + std::to_string(s.FrontCell[face]) + " and " +
+            std::to_string(cells.CellIds[c]) + " lie on the same side of their shared face " +
+            std::to_string(face) + " (overlapping or folded cells)");
+        }
       }
       else
       {
@@ -599,6 +715,8 @@ std::string ValidateFaceLinkedStructure(const FaceLinkedStructure& s, const doub
   std::unordered_map<std::int64_t, std::int64_t> faceCount;
   std::unordered_map<std::int64_t, std::pair<FaceId, Side>> anyFace;
   std::unordered_map<std::int64_t, glm::dvec3> centroidSum;
+  std::vector<double> twiceArea(nf);
+  std::vector<glm::dvec3> poly;
   for (FaceId f = 0; f < nf; ++f)
   {
     if (s.FrontLink[f] >= nf || (s.BackLink[f] != NoFace && s.BackLink[f] >= nf))
@@ -617,6 +735,13 @@ std::string ValidateFaceLinkedStructure(const FaceLinkedStructure& s, const doub
       fc += glm::dvec3(points[3 * id], points[3 * id + 1], points[3 * id + 2]) - s.Origin;
     }
     fc /= static_cast<double>(std::max<std::int64_t>(1, ve - vb));
+    poly.clear();
+    for (std::int64_t k = vb; k < ve; ++k)
+    {
+      const std::int64_t id = s.VertexIds[k];
+      poly.push_back(glm::dvec3(points[3 * id], points[3 * id + 1], points[3 * id + 2]) - s.Origin);
+    }
+    twiceArea[f] = glm::length(NewellNormal(poly.data(), poly.size()));
     for (Side side : { Side::Front, Side::Back })
     {
       const std::int64_t c = s.Cell(f, side);
@@ -636,6 +761,10 @@ std::string ValidateFaceLinkedStructure(const FaceLinkedStructure& s, const doub
     FaceId f = start.first;
     Side side = start.second;
     std::int64_t visited = 0;
+    // Six times the cell's volume from its planes oriented towards it:
+    // positive exactly when every plane faces into the cell, for convex and
+    // non-convex cells alike.
+    double volume6 = 0.0;
     do
     {
       if (s.Cell(f, side) != cell)
@@ -643,15 +772,8 @@ std::string ValidateFaceLinkedStructure(const FaceLinkedStructure& s, const doub
         return "the loop of cell " + std::to_string(cell) + " reaches face " + std::to_string(f) +
           " which does not belong to it on that side";
       }
-      // Only the front cell is checked: the builder orients each plane
-      // towards it. A back cell on the positive side too means a non-convex
-      // cell, which the statistics count instead.
-      const glm::dvec4 pl = s.Planes[f];
-      if (side == Side::Front && glm::dot(glm::dvec3(pl), centre) - pl.w < 0.0)
-      {
-        return "face " + std::to_string(f) + " is oriented away from cell " +
-          std::to_string(cell);
-      }
+      const glm::dvec4 pl = s.PlaneTowards(f, side);
+      volume6 += twiceArea[f] * (glm::dot(glm::dvec3(pl), centre) - pl.w);
       if (side == Side::Back && s.BackLink[f] == NoFace)
       {
         return "the loop of cell " + std::to_string(cell) + " follows a missing back link";
@@ -663,6 +785,10 @@ std::string ValidateFaceLinkedStructure(const FaceLinkedStructure& s, const doub
     {
       return "the loop of cell " + std::to_string(cell) + " visits " + std::to_string(visited) +
         " faces, the cell has " + std::to_string(expected);
+    }
+    if (!(volume6 > 0.0))
+    {
+      return "the planes of cell " + std::to_string(cell) + " face out of it (volume <= 0)";
     }
   }
   return std::string();

@@ -106,6 +106,9 @@ struct Statistics
   std::int64_t NonConvexCells = 0;
   /// Faces named by more than two cells (non-manifold input).
   std::int64_t NonManifoldFaces = 0;
+  /// Interior faces whose two cells lie on the same side (overlapping or
+  /// folded cells); warned about, rays there are unreliable.
+  std::int64_t OverlappingFaces = 0;
   /// Bytes per face of the topology arrays as stored (planes, links, flags,
   /// vertex offsets and ids; without the FrontCell/BackCell attribution).
   double BytesPerFace = 0.0;

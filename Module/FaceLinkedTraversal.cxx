@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <unordered_map>
 
 namespace facelinked
 {
@@ -181,10 +182,8 @@ FaceLinkedTracer::FaceLinkedTracer(
   std::vector<glm::dvec3> lo, hi;
   std::vector<FaceId> boundary;
   glm::dvec3 gl(std::numeric_limits<double>::max()), gh(-std::numeric_limits<double>::max());
-  std::int64_t faceRefs = 0;
   for (FaceId f = 0; f < s.NumberOfFaces(); ++f)
   {
-    faceRefs += s.IsBoundary(f) ? 1 : 2;
     glm::dvec3 fl(std::numeric_limits<double>::max()), fh(-std::numeric_limits<double>::max());
     for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
     {
@@ -208,9 +207,22 @@ FaceLinkedTracer::FaceLinkedTracer(
   {
     f = boundary[f];
   }
-  // A ray crosses each face plane at most once, so a walk that visits more
-  // than twice every face of every cell is cycling.
-  MaxSteps = 2 * faceRefs + 64;
+  // A line crosses each (planar) face at most once, so a walk that crosses
+  // more than twice as many faces as the mesh has is cycling. Counting
+  // crossings, not face visits, keeps a ray that enters one non-convex cell
+  // many times (a comb) within the bound.
+  MaxCrossings = 2 * static_cast<std::int64_t>(s.NumberOfFaces()) + 64;
+  // The longest cell loop bounds the inner loop (validated structures
+  // always close their loops; this guards against corrupt ones).
+  std::unordered_map<std::int64_t, std::int64_t> facesOf;
+  for (FaceId f = 0; f < s.NumberOfFaces(); ++f)
+  {
+    MaxLoop = std::max(MaxLoop, ++facesOf[s.FrontCell[f]]);
+    if (s.BackCell[f] != NoCell)
+    {
+      MaxLoop = std::max(MaxLoop, ++facesOf[s.BackCell[f]]);
+    }
+  }
 }
 
 FaceLinkedTracer::~FaceLinkedTracer() = default;
@@ -402,10 +414,14 @@ TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, Fac
     double minT = std::numeric_limits<double>::infinity();
     FaceId currentFace = entryFace;
     Side currentFlag = entrySide;
-    for (;;)
+    if (++steps > MaxCrossings)
+    {
+      return TraceStatus::StepBound;
+    }
+    for (std::int64_t visits = 0;;)
     {
       S.Next(currentFace, currentFlag);
-      if (++steps > MaxSteps)
+      if (++visits > MaxLoop)
       {
         return TraceStatus::StepBound;
       }
@@ -465,7 +481,7 @@ TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, Fac
     const double a = std::max(t, tMin), b = std::min(tExit, tMax);
     if (b > a)
     {
-      out.push_back({ cell, a, b, entryFace, exit->Face });
+      out.push_back({ cell, a, b, entryFace, exit->Face, t, tExit });
     }
     t = tExit;
     tEnd = tExit;

@@ -40,8 +40,11 @@ namespace facelinked
 struct RaySegment
 {
   std::int64_t Cell;
-  double TEnter, TExit;
+  double TEnter, TExit; ///< clipped to the traced range [tMin, tMax]
   FaceId EntryFace, ExitFace;
+  /// Where the ray crosses EntryFace and ExitFace: equal to TEnter / TExit
+  /// unless the segment was clipped (camera inside, far plane).
+  double TEntryFace, TExitFace;
 };
 
 enum class TraceStatus
@@ -106,7 +109,8 @@ private:
   std::vector<glm::dvec3> LocalPoints;
   std::unique_ptr<BoundaryBVH> BVH;
   double Diag = 0.0;
-  std::int64_t MaxSteps = 0;
+  std::int64_t MaxCrossings = 0; ///< bound on cell crossings per ray
+  std::int64_t MaxLoop = 0;      ///< faces of the largest cell
 };
 
 } // namespace facelinked

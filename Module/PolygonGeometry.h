@@ -146,9 +146,10 @@ inline void MeanValueCoordinates(const glm::dvec3& x, const glm::dvec3* p, std::
       w[j] = r[i] / (r[i] + r[j]);
       return;
     }
-    // tan(alpha/2) in the form that stays finite when x lies on the line of
-    // an edge but outside the polygon (area2 = 0, dotp > 0).
-    tanHalf[i] = area2 / (r[i] * r[j] + dotp);
+    // tan(alpha/2) = area2 / (r_i r_j + dotp) = (r_i r_j - dotp) / area2.
+    // The first form cancels catastrophically for alpha near pi (x close to
+    // an edge), the second for alpha near 0: use each where it is stable.
+    tanHalf[i] = dotp >= 0.0 ? area2 / (r[i] * r[j] + dotp) : (r[i] * r[j] - dotp) / area2;
   }
   double sum = 0.0;
   for (std::size_t i = 0; i < m; ++i)

@@ -77,19 +77,38 @@ facelinked::TransferFunction ConvertTransferFunction(vtkVolumeProperty* prop)
     }
   }
 
+  tf.ClampOpacity = opacity->GetClamping() != 0;
   if (prop->GetColorChannels(0) == 1)
   {
     vtkPiecewiseFunction* gray = prop->GetGrayTransferFunction(0);
+    tf.ClampColor = gray->GetClamping() != 0;
+    bool linear = true;
     for (int i = 0; i < gray->GetSize(); ++i)
     {
       gray->GetNodeValue(i, node);
+      linear = linear && node[2] == 0.5 && node[3] == 0.0;
       tf.ColorX.push_back(node[0]);
       tf.ColorY.emplace_back(node[1]);
+    }
+    if (!linear && gray->GetSize() > 1)
+    {
+      const int n = 4096;
+      double range[2];
+      gray->GetRange(range);
+      std::vector<double> table(n);
+      gray->GetTable(range[0], range[1], n, table.data());
+      tf.TableLo = range[0];
+      tf.TableHi = range[1];
+      for (int i = 0; i < n; ++i)
+      {
+        tf.ColorTable.emplace_back(table[i]);
+      }
     }
   }
   else
   {
     vtkColorTransferFunction* color = prop->GetRGBTransferFunction(0);
+    tf.ClampColor = color->GetClamping() != 0;
     bool linear = color->GetColorSpace() == VTK_CTF_RGB;
     for (int i = 0; i < color->GetSize(); ++i)
     {
@@ -217,6 +236,14 @@ bool vtkFaceLinkedReferenceRenderer::Render(
   const double unitDistance = prop->GetScalarOpacityUnitDistance(0);
   const double maxStep =
     this->MaximumStepLength > 0.0 ? this->MaximumStepLength : tracer.Diagonal() / 1000.0;
+  const vtkIdType expected = onPoints ? input->GetNumberOfPoints() : input->GetNumberOfCells();
+  if (scalars->GetNumberOfTuples() != expected)
+  {
+    vtkErrorMacro(<< "the scalar array " << (scalars->GetName() ? scalars->GetName() : "")
+                  << " has " << scalars->GetNumberOfTuples() << " tuples, the grid has "
+                  << expected << (onPoints ? " points" : " cells"));
+    return false;
+  }
   std::vector<double> values(static_cast<std::size_t>(scalars->GetNumberOfTuples()));
   for (vtkIdType i = 0; i < scalars->GetNumberOfTuples(); ++i)
   {
@@ -231,17 +258,21 @@ bool vtkFaceLinkedReferenceRenderer::Render(
     static_cast<double>(width) / height, -1.0, 1.0));
   vtkMatrix4x4::Multiply4x4(worldToNdc, volume->GetMatrix(), modelToNdc);
   vtkMatrix4x4::Invert(modelToNdc, ndcToModel);
-  double m[16];
+  vtkNew<vtkMatrix4x4> ndcToWorld;
+  vtkMatrix4x4::Invert(worldToNdc, ndcToWorld);
+  double m[16], mw[16];
   vtkMatrix4x4::DeepCopy(m, ndcToModel);
-  auto unproject = [&m](double x, double y, double z)
+  vtkMatrix4x4::DeepCopy(mw, ndcToWorld);
+  auto unprojectWith = [](const double* mat, double x, double y, double z)
   {
     double p[4];
     for (int r = 0; r < 4; ++r)
     {
-      p[r] = m[4 * r] * x + m[4 * r + 1] * y + m[4 * r + 2] * z + m[4 * r + 3];
+      p[r] = mat[4 * r] * x + mat[4 * r + 1] * y + mat[4 * r + 2] * z + mat[4 * r + 3];
     }
     return glm::dvec3(p[0], p[1], p[2]) / p[3];
   };
+  auto unproject = [&](double x, double y, double z) { return unprojectWith(m, x, y, z); };
 
   image->SetDimensions(width, height, 1);
   vtkNew<vtkFloatArray> rgba;
@@ -281,7 +312,12 @@ bool vtkFaceLinkedReferenceRenderer::Render(
         const glm::dvec3 nearP = unproject(x, y, -1.0);
         const glm::dvec3 farP = unproject(x, y, 1.0);
         const glm::dvec3 dir = farP - nearP;
-        const double len = glm::length(dir);
+        // Opacity accumulates over world lengths (ScalarOpacityUnitDistance
+        // is in world units): measure the ray in the world, not in the
+        // volume's model frame. The model/world map is affine, so t is
+        // shared.
+        const double len =
+          glm::length(unprojectWith(mw, x, y, 1.0) - unprojectWith(mw, x, y, -1.0));
         segments.clear();
         const facelinked::TraceStatus st = tracer.Trace(nearP, dir, 0.0, 1.0, segments);
         float* px = out + 4 * (static_cast<std::size_t>(row) * width + col);
@@ -302,8 +338,15 @@ bool vtkFaceLinkedReferenceRenderer::Render(
           double s0, s1;
           if (onPoints)
           {
-            s0 = faceValue(seg.EntryFace, o + seg.TEnter * dir);
-            s1 = faceValue(seg.ExitFace, o + seg.TExit * dir);
+            // Values where the ray crosses the faces, then linear along the
+            // segment to its (possibly clipped) ends.
+            const double fa = faceValue(seg.EntryFace, o + seg.TEntryFace * dir);
+            const double fb = faceValue(seg.ExitFace, o + seg.TExitFace * dir);
+            const double span = seg.TExitFace - seg.TEntryFace;
+            auto at = [&](double tt)
+            { return span > 0.0 ? fa + (fb - fa) * (tt - seg.TEntryFace) / span : fa; };
+            s0 = at(seg.TEnter);
+            s1 = at(seg.TExit);
           }
           else
           {

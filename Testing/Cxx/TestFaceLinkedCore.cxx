@@ -7,6 +7,7 @@
 //  - bad input: non-manifold faces, open cells, NaN points, degenerate faces.
 #include "CoreTestMeshes.h"
 #include "FaceLinkedStructure.h"
+#include "PolygonGeometry.h"
 
 #include <glm/geometric.hpp>
 
@@ -334,6 +335,56 @@ int TestBadInput()
   return 0;
 }
 
+// Mean value coordinates: barycentric on triangles, linear precision on a
+// convex and a non-convex polygon, and finite weights arbitrarily close to
+// an edge (the naive tan(alpha/2) formula gives NaN there).
+int TestMeanValueCoordinates()
+{
+  const glm::dvec3 n(0, 0, 1);
+  const glm::dvec3 tri[3] = { { 0, 0, 0 }, { 2, 0, 0 }, { 0.5, 1.5, 0 } };
+  double w[8];
+  MeanValueCoordinates(glm::dvec3(0.7, 0.4, 0), tri, 3, n, w);
+  // Barycentric of (0.7, 0.4): solve by areas.
+  auto area = [](glm::dvec3 a, glm::dvec3 b, glm::dvec3 c)
+  { return 0.5 * ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y)); };
+  const glm::dvec3 x(0.7, 0.4, 0);
+  const double A = area(tri[0], tri[1], tri[2]);
+  CHECK(std::abs(w[0] - area(x, tri[1], tri[2]) / A) < 1e-14);
+  CHECK(std::abs(w[1] - area(tri[0], x, tri[2]) / A) < 1e-14);
+  CHECK(std::abs(w[2] - area(tri[0], tri[1], x) / A) < 1e-14);
+  const glm::dvec3 square[4] = { { 0, 0, 0 }, { 1, 0, 0 }, { 1, 1, 0 }, { 0, 1, 0 } };
+  const glm::dvec3 ell[6] = { { 0, 0, 0 }, { 3, 0, 0 }, { 3, 1, 0 }, { 1, 1, 0 }, { 1, 3, 0 },
+    { 0, 3, 0 } };
+  struct Case
+  {
+    const glm::dvec3* P;
+    std::size_t N;
+    glm::dvec3 X;
+  };
+  std::vector<Case> cases = { { square, 4, { 0.3, 0.6, 0 } }, { ell, 6, { 0.5, 2.0, 0 } },
+    { ell, 6, { 2.5, 0.5, 0 } }, { ell, 6, { 0.9, 0.9, 0 } } };
+  for (double d : { 1e-6, 1e-9, 1e-10, 1e-11, 1e-13, -1e-10 })
+  {
+    cases.push_back({ square, 4, { 0.37, d, 0 } });
+    cases.push_back({ ell, 6, { 2.0, 1.0 + d, 0 } });
+  }
+  for (const Case& c : cases)
+  {
+    MeanValueCoordinates(c.X, c.P, c.N, n, w);
+    double sum = 0, px = 0, py = 0;
+    for (std::size_t i = 0; i < c.N; ++i)
+    {
+      CHECK(std::isfinite(w[i]));
+      sum += w[i];
+      px += w[i] * c.P[i].x;
+      py += w[i] * c.P[i].y;
+    }
+    CHECK(std::abs(sum - 1.0) < 1e-12);
+    CHECK(std::abs(px - c.X.x) < 1e-9 && std::abs(py - c.X.y) < 1e-9);
+  }
+  return 0;
+}
+
 } // namespace
 
 int main()
@@ -344,6 +395,7 @@ int main()
   failures += TestHexBlock();
   failures += TestFaceMatching();
   failures += TestBadInput();
+  failures += TestMeanValueCoordinates();
   if (failures)
   {
     std::cerr << failures << " test groups failed\n";

@@ -10,6 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+
+#include <glm/vec2.hpp>
 
 using namespace facelinked;
 
@@ -138,6 +141,122 @@ int RunBlock(double h, const glm::dvec3& lo, std::uint32_t seed, const char* nam
   return 0;
 }
 
+// One prism cell over a simple 2D polygon (counter-clockwise), z in [0, 1]:
+// two caps and a quad per edge. Non-convex for an L or a comb.
+struct ExtrudedCell
+{
+  std::vector<double> Points;
+  CellFaces Cells;
+  explicit ExtrudedCell(const std::vector<glm::dvec2>& poly)
+  {
+    const std::int64_t n = static_cast<std::int64_t>(poly.size());
+    for (double z : { 0.0, 1.0 })
+      for (const auto& p : poly)
+      {
+        Points.insert(Points.end(), { p.x, p.y, z });
+      }
+    Cells.Clear();
+    Cells.Points = Points.data();
+    Cells.NumberOfPoints = 2 * n;
+    Cells.BeginCell(0);
+    std::vector<std::int64_t> cap;
+    for (std::int64_t i = n - 1; i >= 0; --i)
+      cap.push_back(i);
+    Cells.AddFace(cap.data(), n);
+    cap.clear();
+    for (std::int64_t i = 0; i < n; ++i)
+      cap.push_back(n + i);
+    Cells.AddFace(cap.data(), n);
+    for (std::int64_t i = 0; i < n; ++i)
+    {
+      const std::int64_t j = (i + 1) % n;
+      const std::int64_t q[4] = { i, j, n + j, n + i };
+      Cells.AddFace(q, 4);
+    }
+    Cells.EndCell();
+  }
+};
+
+// Non-convex cells: an L and combs with 1 to 10 teeth (each a single cell,
+// so a ray leaves and re-enters the same cell), against the exact chord of
+// the union of the boxes they are made of.
+int RunConcaveCells()
+{
+  std::vector<std::pair<std::string, std::vector<glm::dvec2>>> shapes;
+  std::vector<std::vector<std::pair<glm::dvec2, glm::dvec2>>> boxes;
+  shapes.push_back({ "L", { { 0, 0 }, { 3, 0 }, { 3, 1 }, { 1, 1 }, { 1, 3 }, { 0, 3 } } });
+  boxes.push_back({ { { 0, 0 }, { 3, 1 } }, { { 0, 1 }, { 1, 3 } } });
+  for (int K : { 1, 5, 10 })
+  {
+    // Base [0, 2K+1] x [0, 1], teeth [2i, 2i+1] x [1, 3] for i = 0..K.
+    std::vector<glm::dvec2> poly = { { 0, 0 }, { 2.0 * K + 1, 0 } };
+    std::vector<std::pair<glm::dvec2, glm::dvec2>> b = { { { 0, 0 }, { 2.0 * K + 1, 1 } } };
+    for (int i = K; i >= 0; --i)
+    {
+      poly.push_back({ 2.0 * i + 1, 3 });
+      poly.push_back({ 2.0 * i, 3 });
+      if (i > 0)
+      {
+        poly.push_back({ 2.0 * i, 1 });
+        poly.push_back({ 2.0 * i - 1, 1 });
+      }
+      b.push_back({ { 2.0 * i, 1 }, { 2.0 * i + 1, 3 } });
+    }
+    shapes.push_back({ "comb " + std::to_string(K), poly });
+    boxes.push_back(b);
+  }
+  for (std::size_t si = 0; si < shapes.size(); ++si)
+  {
+    ExtrudedCell cell(shapes[si].second);
+    FaceLinkedStructure s;
+    const BuildResult res = BuildFaceLinkedStructure(cell.Cells, s);
+    CHECK(res.Ok);
+    CHECK(res.Stats.NonConvexCells == 1);
+    FaceLinkedTracer tracer(s, cell.Points.data(), cell.Cells.NumberOfPoints);
+    std::mt19937 rng(static_cast<std::uint32_t>(11 + si));
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    glm::dvec3 lo(1e300), hi(-1e300);
+    for (const auto& b : boxes[si])
+    {
+      lo = glm::min(lo, glm::dvec3(b.first, 0.0));
+      hi = glm::max(hi, glm::dvec3(b.second, 1.0));
+    }
+    double maxErr = 0.0;
+    int failed = 0;
+    for (int i = 0; i < 3000; ++i)
+    {
+      glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+      if (i % 3 == 0)
+      {
+        dir = glm::normalize(glm::dvec3(1.0, 0.02 * (u(rng) - 0.5), 0.02 * (u(rng) - 0.5)));
+      }
+      const glm::dvec3 target = lo + (hi - lo) * glm::dvec3(u(rng), u(rng), u(rng));
+      const glm::dvec3 o = target - 100.0 * dir;
+      std::vector<RaySegment> segs;
+      if (tracer.Trace(o, dir, 0.0, 1e300, segs) != TraceStatus::Ok)
+      {
+        ++failed;
+        continue;
+      }
+      double sum = 0.0, exact = 0.0;
+      for (const auto& g : segs)
+      {
+        sum += g.TExit - g.TEnter;
+      }
+      for (const auto& b : boxes[si])
+      {
+        exact += BoxChord(o, dir, glm::dvec3(b.first, 0.0), glm::dvec3(b.second, 1.0));
+      }
+      maxErr = std::max(maxErr, std::abs(sum - exact));
+    }
+    std::cout << shapes[si].first << " cell: failed " << failed << ", max chord error " << maxErr
+              << "\n";
+    CHECK(failed == 0);
+    CHECK(maxErr < 1e-9);
+  }
+  return 0;
+}
+
 } // namespace
 
 int main()
@@ -147,5 +266,6 @@ int main()
   failures += RunBlock(0.25, glm::dvec3(1e6, -1e6, 1e6), 2, "block offset by 1e6");
   failures += RunBlock(1e-6, glm::dvec3(0.0), 3, "block scaled by 1e-6");
   failures += RunBlock(1e6, glm::dvec3(0.0), 4, "block scaled by 1e6");
+  failures += RunConcaveCells();
   return failures ? 1 : 0;
 }

@@ -109,10 +109,11 @@ def test_constant_opacity_is_exact(assoc, parallel):
     assert err < 1e-5, err
 
 
-def integrate_numerically(o, d, lo, hi, field, tf_opacity, tf_color, unit, n=4000):
-    """Emission-absorption along o + t d through the box, scalar from the
-    analytic field, by the midpoint rule on n steps (independent code)."""
-    t0, t1 = 0.0, math.inf
+def integrate_numerically(o, d, lo, hi, field, tf_opacity, tf_color, unit, n=4000, t_start=0.0):
+    """Emission-absorption along o + t d (t >= t_start) through the box,
+    scalar from the analytic field, by the midpoint rule on n steps
+    (independent code)."""
+    t0, t1 = t_start, math.inf
     for k in range(3):
         if d[k] != 0:
             a, b = sorted(((lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]))
@@ -128,32 +129,37 @@ def integrate_numerically(o, d, lo, hi, field, tf_opacity, tf_color, unit, n=400
     return np.array([*(w[:, None] * tf_color(s)).sum(axis=0), w.sum()])
 
 
+def linear_field_setup():
+    """A transfer function with an interior node, and its numpy twin."""
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(0.0, 0.0, 0.2, 1.0)
+    color.AddRGBPoint(1.0, 1.0, 0.1, 0.0)
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(0.0, 0.05)
+    opacity.AddPoint(0.6, 0.5)
+    opacity.AddPoint(1.0, 0.9)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(0.3)
+    op = lambda s: np.interp(s, [0.0, 0.6, 1.0], [0.05, 0.5, 0.9])  # noqa: E731
+    col = lambda s: np.stack([np.interp(s, [0, 1], [0.0, 1.0]), np.interp(s, [0, 1], [0.2, 0.1]),  # noqa: E731
+                              np.interp(s, [0, 1], [1.0, 0.0])], axis=1)
+    return prop, op, col
+
+
 def test_linear_point_field_matches_numerical_integration():
     """Polyhedral cells (Voronoi), a field linear in space: mean value
     coordinates reproduce it on every face, so the segment-linear model is
     exact and the image must match a fine independent integration."""
     grid = M.voronoi_box(60, seed=9)
     out = build(grid)[0].GetOutput()
-    lo_s, hi_s = 0.0, 1.0
-    color = vtkColorTransferFunction()
-    color.AddRGBPoint(lo_s, 0.0, 0.2, 1.0)
-    color.AddRGBPoint(hi_s, 1.0, 0.1, 0.0)
-    opacity = vtkPiecewiseFunction()
-    opacity.AddPoint(lo_s, 0.05)
-    opacity.AddPoint(0.6, 0.5)
-    opacity.AddPoint(hi_s, 0.9)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(opacity)
-    prop.SetScalarOpacityUnitDistance(0.3)
+    prop, op, col = linear_field_setup()
     ren = box_renderer((2.5, -1.8, 1.6), (0.5, 0.5, 0.5))
     w, h = 24, 20
     img = render(out, ren, prop, w, h, "pscalar", "point")
     origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
     field = lambda x: M.pscalar_reference(out, x)  # noqa: E731
-    op = lambda s: np.interp(s, [0.0, 0.6, 1.0], [0.05, 0.5, 0.9])  # noqa: E731
-    col = lambda s: np.stack([np.interp(s, [0, 1], [0.0, 1.0]), np.interp(s, [0, 1], [0.2, 0.1]),  # noqa: E731
-                              np.interp(s, [0, 1], [1.0, 0.0])], axis=1)
     err = 0.0
     for j in range(h):
         for i in range(w):
@@ -162,6 +168,87 @@ def test_linear_point_field_matches_numerical_integration():
             err = max(err, np.abs(img[j, i] - expect).max())
     print(f"max RGBA error against the numerical integration: {err:.2e}")
     assert err < 2e-4, err
+
+
+def test_linear_field_with_the_camera_inside():
+    """Segments clipped by the near plane: the scalar at the clipped end is
+    interpolated along the segment, not read off the cell's face."""
+    grid = M.voronoi_box(60, seed=4)
+    out = build(grid)[0].GetOutput()
+    prop, op, col = linear_field_setup()
+    near = 0.02
+    ren = box_renderer((0.45, 0.35, 0.55), (1.45, 0.6, 0.7), clip=(near, 10.0))
+    ren.GetActiveCamera().SetViewAngle(50.0)
+    w, h = 20, 16
+    img = render(out, ren, prop, w, h, "pscalar", "point")
+    origins, dirs, fwd = camera_rays(ren.GetActiveCamera(), w, h)
+    field = lambda x: M.pscalar_reference(out, x)  # noqa: E731
+    err = 0.0
+    for j in range(h):
+        for i in range(w):
+            expect = integrate_numerically(origins[j, i], dirs[j, i], (0, 0, 0), (1, 1, 1), field,
+                                           op, col, 0.3, t_start=near / (dirs[j, i] @ fwd))
+            err = max(err, np.abs(img[j, i] - expect).max())
+    print(f"camera inside: max RGBA error {err:.2e}")
+    assert err < 2e-4, err
+
+
+def test_opacity_accumulates_over_world_lengths():
+    """A volume scaled by 2 is twice as thick in the world: the unit distance
+    is in world units, as in VTK's mappers."""
+    grid = M.hex_block(1, 1, 1)  # the unit box
+    out = build(grid)[0].GetOutput()
+    a, unit = 0.3, 0.5
+    prop = constant_property(a, (1.0, 1.0, 1.0), unit)
+    vol = vtkVolume()
+    vol.SetProperty(prop)
+    vol.SetScale(2.0)
+    ren = box_renderer((1.0, 1.0, 10.0), (1.0, 1.0, 0.0), view_up=(0, 1, 0), parallel=True, scale=0.5)
+    img = render(out, ren, prop, 8, 8, "cscalar", "cell", volume=vol)
+    expect = 1.0 - (1.0 - a) ** (2.0 / unit)  # world chord 2 along z
+    assert np.abs(img[..., 3] - expect).max() < 1e-6  # float32 image
+
+
+def test_nan_scalars_are_transparent_not_fatal():
+    grid = M.voronoi_box(40, seed=6)
+    out = build(grid)[0].GetOutput()
+    arr = out.GetPointData().GetArray("pscalar")
+    for i in range(0, arr.GetNumberOfTuples(), 7):
+        arr.SetValue(i, float("nan"))
+    prop = scene.default_property(0.0, 1.0, 0.2)
+    ren = box_renderer((2.5, -2.0, 1.5), (0.5, 0.5, 0.5))
+    img = render(out, ren, prop, 24, 24, "pscalar", "point")
+    assert np.isfinite(img).all()
+    assert img[..., 3].max() > 0.05  # the rest still shows
+
+
+def test_scalar_array_of_the_wrong_length_is_refused():
+    from vtkmodules.vtkCommonCore import vtkDoubleArray
+    grid = M.hex_block(2, 1, 1)
+    out = build(grid)[0].GetOutput()
+    short = vtkDoubleArray()
+    short.SetName("short")
+    short.SetNumberOfTuples(3)
+    out.GetPointData().AddArray(short)
+    with pytest.raises(RuntimeError):
+        scene.reference_image(out, box_renderer((5, 5, 5), (1, 0.5, 0.5)),
+                              scene.default_property(0, 1, 1), 8, 8, "short", "point")
+
+
+def test_transfer_function_clamping_off():
+    """VTK's functions return zero outside their range when clamping is off."""
+    grid = M.hex_block(1, 1, 1)
+    out = build(grid)[0].GetOutput()
+    prop = constant_property(0.5, (1, 1, 1), 0.5)
+    prop.GetScalarOpacity().RemoveAllPoints()
+    prop.GetScalarOpacity().AddPoint(10.0, 0.5)
+    prop.GetScalarOpacity().AddPoint(20.0, 0.5)  # the scalars (0..1) are below
+    ren = box_renderer((0.5, 0.5, 10.0), (0.5, 0.5, 0.0), view_up=(0, 1, 0), parallel=True, scale=0.4)
+    on = render(out, ren, prop, 8, 8, "pscalar", "point")
+    prop.GetScalarOpacity().ClampingOff()
+    off = render(out, ren, prop, 8, 8, "pscalar", "point")
+    assert np.abs(on[..., 3] - (1 - 0.5 ** 2)).max() < 1e-6
+    assert off[..., 3].max() == 0.0
 
 
 def flange_scene():
