@@ -1,23 +1,14 @@
 // CoreTestMeshes.h: small meshes built directly as facelinked::CellFaces
-// for the core tests (no VTK), and a check macro.
+// for the core tests (no VTK).
 #ifndef CoreTestMeshes_h
 #define CoreTestMeshes_h
 
 #include "FaceLinkedStructure.h"
+#include "TestCheck.h"
 
 #include <cstdint>
-#include <iostream>
 #include <vector>
 
-#define CHECK(cond)                                                                                \
-  do                                                                                               \
-  {                                                                                                \
-    if (!(cond))                                                                                   \
-    {                                                                                              \
-      std::cerr << __FILE__ << ":" << __LINE__ << ": check failed: " #cond << std::endl;           \
-      return 1;                                                                                    \
-    }                                                                                              \
-  } while (0)
 
 /// A block of nx*ny*nz hexahedra (unit cubes scaled by h, shifted by origin),
 /// given as six quads per cell.

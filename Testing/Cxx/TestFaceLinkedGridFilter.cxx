@@ -4,6 +4,7 @@
 // polyhedron with an open face stream).
 //
 // Usage: TestFaceLinkedGridFilter <directory of the public meshes>
+#include "TestCheck.h"
 #include "vtkFaceLinkedGrid.h"
 #include "vtkFaceLinkedRayTracer.h"
 
@@ -27,19 +28,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include "TestCheck.h"
+
 #include <iostream>
 #include <string>
 #include <vector>
 
-#define CHECK(cond)                                                                                \
-  do                                                                                               \
-  {                                                                                                \
-    if (!(cond))                                                                                   \
-    {                                                                                              \
-      std::cerr << __FILE__ << ":" << __LINE__ << ": check failed: " #cond << std::endl;           \
-      return 1;                                                                                    \
-    }                                                                                              \
-  } while (0)
 
 namespace
 {

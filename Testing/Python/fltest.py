@@ -60,6 +60,16 @@ def trace(tracer, origin, direction):
     return n, ids, vtk_to_numpy(ts).reshape(-1, 2).copy()
 
 
+def newell_normal(q):
+    """Unit Newell normal of a polygon given as an (n, 3) array (test-side
+    implementation, independent of the C++ one)."""
+    nxt = np.roll(q, -1, axis=0)
+    n = np.array([((q[:, 1] - nxt[:, 1]) * (q[:, 2] + nxt[:, 2])).sum(),
+                  ((q[:, 2] - nxt[:, 2]) * (q[:, 0] + nxt[:, 0])).sum(),
+                  ((q[:, 0] - nxt[:, 0]) * (q[:, 1] + nxt[:, 1])).sum()])
+    return n / np.linalg.norm(n)
+
+
 def diagonal(grid):
     b = grid.GetBounds()
     return math.dist(b[0::2], b[1::2])
@@ -87,12 +97,7 @@ class SurfaceChords:
             tris = []
             for b, e in zip(offs[:-1], offs[1:]):
                 q = pts[conn[b:e]]
-                n = np.zeros(3)
-                for i in range(len(q)):
-                    a, c = q[i], q[(i + 1) % len(q)]
-                    n += [(a[1] - c[1]) * (a[2] + c[2]), (a[2] - c[2]) * (a[0] + c[0]),
-                          (a[0] - c[0]) * (a[1] + c[1])]
-                n /= np.linalg.norm(n)
+                n = newell_normal(q)
                 centre = q.mean(axis=0)
                 q = q - np.outer((q - centre) @ n, n)
                 tris.extend((q[0], q[k], q[k + 1]) for k in range(1, len(q) - 1))
@@ -203,12 +208,7 @@ class CellWinding:
                 q = np.array([self.grid.GetPoint(face.GetPointId(k)) for k in range(face.GetNumberOfPoints())])
                 if face.GetCellType() == VTK_PIXEL:
                     q = q[[0, 1, 3, 2]]
-                n = np.zeros(3)
-                for i in range(len(q)):
-                    a, c = q[i], q[(i + 1) % len(q)]
-                    n += [(a[1] - c[1]) * (a[2] + c[2]), (a[2] - c[2]) * (a[0] + c[0]),
-                          (a[0] - c[0]) * (a[1] + c[1])]
-                n /= np.linalg.norm(n)
+                n = newell_normal(q)
                 centre = q.mean(axis=0)
                 out.append((n, centre, np.abs((q - centre) @ n).max()))
             self.cache[key] = out
