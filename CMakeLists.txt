@@ -41,15 +41,21 @@ if (NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif ()
 find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
+# VTK::RenderingOpenGL2's config needs GLEW::GLEW to exist; the headless
+# window needs EGL.
+find_package(GLEW REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS EGL)
 find_package(glm CONFIG QUIET)
 if (NOT glm_FOUND)
   find_path(GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
 endif ()
 
 set(facelinked_vtk_components
-  CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem RenderingCore)
+  CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem RenderingCore
+  RenderingOpenGL2)
 set(facelinked_vtk_test_components
-  IOXML IOLegacy FiltersCore FiltersGeneral FiltersGeometry FiltersModeling TestingCore)
+  IOXML IOLegacy FiltersCore FiltersGeneral FiltersGeometry FiltersModeling FiltersSources
+  TestingCore)
 if (FACELINKED_WRAP_PYTHON)
   list(APPEND facelinked_vtk_components Python WrappingPythonCore)
 endif ()

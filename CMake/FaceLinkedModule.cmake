@@ -3,6 +3,7 @@
 # Module/ is compiled in as the FaceLinkedCore object library.
 set(classes
   Filters/vtkFaceLinkedGrid
+  Rendering/vtkFaceLinkedEGLRenderWindow
   Rendering/vtkFaceLinkedRayTracer
   Rendering/vtkFaceLinkedReferenceRenderer)
 
@@ -19,3 +20,5 @@ vtk_module_include(FaceLinked::FaceLinked PRIVATE "$<BUILD_INTERFACE:${facelinke
 if (TARGET glm::glm)
   vtk_module_link(FaceLinked::FaceLinked PRIVATE $<BUILD_INTERFACE:glm::glm>)
 endif ()
+# Headless rendering: EGL, found by the driver (find_package(OpenGL COMPONENTS EGL)).
+vtk_module_link(FaceLinked::FaceLinked PRIVATE OpenGL::EGL)

@@ -9,6 +9,7 @@ PKGS=(
   paraview paraview-dev python3-paraview      # VTK 9.2 (ParaView's) SDK, pvbatch, vtkmodules
   libcgal-dev libglm-dev                      # CGAL (test meshes), GLM (core math)
   libegl-dev libegl-mesa0 libgl1-mesa-dri      # headless EGL on Mesa llvmpipe
+  libglew-dev libgl-dev                        # VTK::RenderingOpenGL2's CMake config needs GLEW
   libosmesa6-dev xvfb xauth                   # X fallback for pvbatch / GUI checks
   libopenmpi-dev openmpi-bin                  # ParaView's VTK links MPI
   python3-pytest python3-numpy

@@ -1,7 +1,8 @@
 """FaceLinked: face-linked raycasting of polyhedral unstructured grids.
 
 The VTK classes (vtkFaceLinkedGrid, vtkFaceLinkedRayTracer,
-vtkFaceLinkedReferenceRenderer) come from the wrapped C++ module; the
+vtkFaceLinkedReferenceRenderer, vtkFaceLinkedEGLRenderWindow) come from the
+wrapped C++ module; the
 helpers in facelinked.scene and the command line (python3 -m facelinked)
 are plain Python on top of them.
 """
@@ -12,8 +13,10 @@ import vtkmodules.vtkCommonCore  # noqa: F401
 import vtkmodules.vtkCommonDataModel  # noqa: F401
 import vtkmodules.vtkCommonExecutionModel  # noqa: F401
 import vtkmodules.vtkRenderingCore  # noqa: F401
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 from .FaceLinked import (  # noqa: F401
+    vtkFaceLinkedEGLRenderWindow,
     vtkFaceLinkedGrid,
     vtkFaceLinkedRayTracer,
     vtkFaceLinkedReferenceRenderer,

@@ -13,3 +13,12 @@ target_link_libraries(TestFaceLinkedGridFilter PRIVATE
 add_test(NAME vtk.TestFaceLinkedGridFilter
   COMMAND TestFaceLinkedGridFilter "${CMAKE_SOURCE_DIR}/../shared/data/public"
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+
+# Headless rendering (EGL): skipped with code 125 where no EGL context exists.
+add_executable(TestFaceLinkedEGLRenderWindow TestFaceLinkedEGLRenderWindow.cxx)
+target_link_libraries(TestFaceLinkedEGLRenderWindow PRIVATE
+  FaceLinked::FaceLinked VTK::RenderingOpenGL2 VTK::FiltersSources VTK::RenderingCore)
+vtk_module_autoinit(TARGETS TestFaceLinkedEGLRenderWindow MODULES VTK::RenderingOpenGL2)
+add_test(NAME gl.TestFaceLinkedEGLRenderWindow COMMAND TestFaceLinkedEGLRenderWindow)
+set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES
+  SKIP_RETURN_CODE 125 ENVIRONMENT "DISPLAY=")
