@@ -52,7 +52,7 @@ endif ()
 
 set(facelinked_vtk_components
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem RenderingCore
-  RenderingOpenGL2)
+  RenderingOpenGL2 RenderingVolume)
 set(facelinked_vtk_test_components
   IOXML IOLegacy FiltersCore FiltersGeneral FiltersGeometry FiltersModeling FiltersSources
   TestingCore)

@@ -5,12 +5,29 @@ set(classes
   Filters/vtkFaceLinkedGrid
   Rendering/vtkFaceLinkedEGLRenderWindow
   Rendering/vtkFaceLinkedRayTracer
-  Rendering/vtkFaceLinkedReferenceRenderer)
+  Rendering/vtkFaceLinkedReferenceRenderer
+  Rendering/vtkFaceLinkedVolumeMapper)
+
+# GLSL sources, embedded as C strings (named after their class).
+set(shader_files
+  Rendering/shaders/vtkFaceLinkedVolumeMapperFS.glsl)
+set(shader_sources)
+set(shader_headers)
+foreach (shader_file IN LISTS shader_files)
+  vtk_encode_string(
+    INPUT         "${shader_file}"
+    EXPORT_HEADER "FaceLinkedModule.h"
+    EXPORT_SYMBOL "FACELINKED_NO_EXPORT"
+    HEADER_OUTPUT header
+    SOURCE_OUTPUT source)
+  list(APPEND shader_sources "${source}")
+  list(APPEND shader_headers "${header}")
+endforeach ()
 
 vtk_module_add_module(FaceLinked::FaceLinked
   CLASSES ${classes}
-  SOURCES Filters/vtkFaceLinkedStructureArrays.cxx $<TARGET_OBJECTS:FaceLinkedCore>
-  PRIVATE_HEADERS Filters/vtkFaceLinkedStructureArrays.h)
+  SOURCES Filters/vtkFaceLinkedStructureArrays.cxx ${shader_sources} $<TARGET_OBJECTS:FaceLinkedCore>
+  PRIVATE_HEADERS Filters/vtkFaceLinkedStructureArrays.h ${shader_headers})
 vtk_module_include(FaceLinked::FaceLinked
   PUBLIC
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/Filters>"

@@ -3,6 +3,7 @@
 add_library(FaceLinkedCore OBJECT
   FaceLinkedStructure.cxx
   FaceLinkedTraversal.cxx
+  FaceLinkedGPULayout.cxx
   EmissionAbsorption.cxx)
 target_include_directories(FaceLinkedCore PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 if (TARGET glm::glm)

@@ -227,6 +227,17 @@ FaceLinkedTracer::FaceLinkedTracer(
 
 FaceLinkedTracer::~FaceLinkedTracer() = default;
 
+void FaceLinkedTracer::BVHArrays(std::vector<double>& nodes, std::vector<FaceId>& faces) const
+{
+  nodes.clear();
+  for (const BoundaryBVH::Node& n : BVH->Nodes)
+  {
+    nodes.insert(nodes.end(), { n.Lo.x, n.Lo.y, n.Lo.z, static_cast<double>(n.First), n.Hi.x,
+                                n.Hi.y, n.Hi.z, static_cast<double>(n.Count) });
+  }
+  faces = BVH->Faces;
+}
+
 void FaceLinkedTracer::FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const
 {
   for (std::int64_t k = S.VertexOffsets[f]; k < S.VertexOffsets[f + 1]; ++k)

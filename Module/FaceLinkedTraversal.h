@@ -82,6 +82,12 @@ public:
   void FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const;
   /// Largest extent of the grid (the diagonal of its bounds).
   double Diagonal() const { return Diag; }
+  /// Faces of the largest cell.
+  std::int64_t MaxFacesPerCell() const { return MaxLoop; }
+  /// The boundary BVH, flattened: per node 8 numbers (lo.xyz, first,
+  /// hi.xyz, count; count = 0 for an inner node, whose left child follows it
+  /// and whose right child is `first`), and the boundary faces of the leaves.
+  void BVHArrays(std::vector<double>& nodes, std::vector<FaceId>& faces) const;
 
 private:
   struct Entry

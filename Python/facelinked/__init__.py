@@ -14,12 +14,14 @@ import vtkmodules.vtkCommonDataModel  # noqa: F401
 import vtkmodules.vtkCommonExecutionModel  # noqa: F401
 import vtkmodules.vtkRenderingCore  # noqa: F401
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+import vtkmodules.vtkRenderingVolume  # noqa: F401
 
 from .FaceLinked import (  # noqa: F401
     vtkFaceLinkedEGLRenderWindow,
     vtkFaceLinkedGrid,
     vtkFaceLinkedRayTracer,
     vtkFaceLinkedReferenceRenderer,
+    vtkFaceLinkedVolumeMapper,
 )
 
 import os as _os

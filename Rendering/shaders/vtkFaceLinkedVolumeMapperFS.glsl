@@ -1,0 +1,510 @@
+//VTK::System::Dec
+// vtkFaceLinkedVolumeMapperFS.glsl: per pixel, the face-linked walk of
+// Muigg et al. (figure 6) and emission-absorption compositing.
+//
+// The same algorithm as Module/FaceLinkedTraversal.cxx (FaceLinkedTracer)
+// with the same names, in float32 in the structure's local frame. The
+// buffers and their layout are documented in Module/FaceLinkedGPULayout.h.
+// Rays run from the near plane (t = 0) to the far plane or the opaque depth
+// (t = tFar); entries into the mesh, also behind the near plane (camera
+// inside), come from a BVH over the boundary faces.
+//VTK::Output::Dec
+
+in vec2 texCoord;
+
+uniform samplerBuffer uFacePlanes;
+uniform usamplerBuffer uFaceTopology;
+uniform usamplerBuffer uVertexIds;
+uniform samplerBuffer uPoints;
+uniform samplerBuffer uFaceCellValues;
+uniform samplerBuffer uBVHNodes;
+uniform usamplerBuffer uBVHFaces;
+uniform sampler2D uTransferFunction; // RGBA over [uScalarRange.x, .y]
+uniform sampler2D uOpaqueDepth;
+
+uniform mat4 uNDCToLocal;   // clip space -> structure's local frame
+uniform mat4 uNDCToWorld;   // clip space -> world (for world lengths)
+uniform vec2 uScalarRange;
+uniform float uUnitDistance;
+uniform float uSampleDistance; // world units, point scalars
+uniform int uPointScalars;     // 1: point scalars, 0: cell scalars
+uniform int uMaxLoop;          // faces of the largest cell
+uniform int uMaxCrossings;     // bound on face crossings per ray
+uniform float uDiagonal;       // of the grid, local units
+uniform int uUseDepth;
+
+const uint NoFace = 0xFFFFFFFFu;
+const float Infinity = 3.0e38;
+
+// --- structure access ------------------------------------------------------
+
+uvec4 Topology(uint f) { return texelFetch(uFaceTopology, int(f)); }
+
+// The paper's TRAVERSEFACES step: the next face of the cell on side
+// `front` of f, and the side of it that cell is on.
+void Next(inout uint f, inout bool front)
+{
+  uvec4 t = Topology(f);
+  uint next = front ? t.x : t.y;
+  front = (t.z & (front ? 1u : 2u)) != 0u;
+  f = next;
+}
+
+bool IsBoundary(uint f) { return Topology(f).y == NoFace; }
+bool CellIsNonConvex(uint f, bool front) { return (Topology(f).z & (front ? 4u : 8u)) != 0u; }
+
+vec4 PlaneTowards(uint f, bool front)
+{
+  vec4 p = texelFetch(uFacePlanes, int(f));
+  return front ? p : -p;
+}
+
+vec3 FacePoint(uint k) { return texelFetch(uPoints, int(texelFetch(uVertexIds, int(k)).x)).xyz; }
+
+// --- polygon geometry (PolygonGeometry.h) ------------------------------------
+
+void PlaneFrame(vec3 n, out vec3 u, out vec3 v)
+{
+  vec3 a = abs(n.x) < 0.6 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+  u = normalize(cross(n, a));
+  v = cross(n, u);
+}
+
+// Distance from x to face f in its plane: 0 inside (even-odd rule), else
+// to the nearest edge. Also returns the face's diameter estimate (its
+// largest edge-to-first-vertex distance) in `size`.
+float DistanceOutsidePolygon(vec3 x, uint f, out float size)
+{
+  uvec4 t = Topology(f);
+  uint first = t.w, end = Topology(f + 1u).w;
+  vec3 n = texelFetch(uFacePlanes, int(f)).xyz;
+  vec3 U, V;
+  PlaneFrame(n, U, V);
+  vec2 q = vec2(dot(x, U), dot(x, V));
+  bool inside = false;
+  float best = Infinity;
+  vec3 p0 = FacePoint(first);
+  size = 0.0;
+  vec3 prev3 = FacePoint(end - 1u);
+  vec2 b = vec2(dot(prev3, U), dot(prev3, V));
+  for (uint k = first; k < end; ++k)
+  {
+    vec3 p3 = FacePoint(k);
+    size = max(size, length(p3 - p0));
+    vec2 a = vec2(dot(p3, U), dot(p3, V));
+    if ((a.y > q.y) != (b.y > q.y) && q.x < (b.x - a.x) * (q.y - a.y) / (b.y - a.y) + a.x)
+    {
+      inside = !inside;
+    }
+    vec2 e = b - a;
+    float len2 = dot(e, e);
+    float s = len2 > 0.0 ? clamp(dot(q - a, e) / len2, 0.0, 1.0) : 0.0;
+    best = min(best, length(a + s * e - q));
+    b = a;
+  }
+  return inside ? 0.0 : best;
+}
+
+// Mean value coordinates of x on face f applied to the point scalars
+// (stable tan(alpha/2) on both sides of pi/2, as in PolygonGeometry.h).
+float FaceScalar(uint f, vec3 x)
+{
+  uvec4 t = Topology(f);
+  uint first = t.w, end = Topology(f + 1u).w;
+  vec3 n = texelFetch(uFacePlanes, int(f)).xyz;
+  vec3 U, V;
+  PlaneFrame(n, U, V);
+  vec2 q = vec2(dot(x, U), dot(x, V));
+  float scale = 0.0;
+  for (uint k = first; k < end; ++k)
+  {
+    vec3 p = FacePoint(k);
+    scale = max(scale, length(vec2(dot(p, U), dot(p, V)) - q));
+  }
+  float eps = 1e-6 * max(scale, 1e-30);
+  float sumW = 0.0, sumWF = 0.0;
+  // tan of the half angle at the last edge (last vertex -> first vertex).
+  vec4 pl = texelFetch(uPoints, int(texelFetch(uVertexIds, int(end - 1u)).x));
+  vec4 pf = texelFetch(uPoints, int(texelFetch(uVertexIds, int(first)).x));
+  vec2 sl = vec2(dot(pl.xyz, U), dot(pl.xyz, V)) - q;
+  vec2 sf = vec2(dot(pf.xyz, U), dot(pf.xyz, V)) - q;
+  float tPrev;
+  {
+    float rl = length(sl), rf = length(sf);
+    float a2 = sl.x * sf.y - sl.y * sf.x, d = dot(sl, sf);
+    tPrev = d >= 0.0 ? a2 / (rl * rf + d) : (rl * rf - d) / a2;
+  }
+  for (uint k = first; k < end; ++k)
+  {
+    uint k1 = k + 1u < end ? k + 1u : first;
+    vec4 pi = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k)).x));
+    vec4 pj = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k1)).x));
+    vec2 si = vec2(dot(pi.xyz, U), dot(pi.xyz, V)) - q;
+    vec2 sj = vec2(dot(pj.xyz, U), dot(pj.xyz, V)) - q;
+    float ri = length(si), rj = length(sj);
+    if (ri <= eps)
+    {
+      return pi.w; // at a vertex
+    }
+    float a2 = si.x * sj.y - si.y * sj.x, d = dot(si, sj);
+    if (abs(a2) <= eps * (ri + rj) && d < 0.0)
+    {
+      return (rj * pi.w + ri * pj.w) / (ri + rj); // on an edge
+    }
+    float tCur = d >= 0.0 ? a2 / (ri * rj + d) : (ri * rj - d) / a2;
+    float w = (tPrev + tCur) / ri;
+    sumW += w;
+    sumWF += w * pi.w;
+    tPrev = tCur;
+  }
+  return abs(sumW) > 1e-30 ? sumWF / sumW : pf.w;
+}
+
+// --- boundary entries (FaceLinkedTracer::FindEntries) -----------------------
+
+// The entry (t, face) after (prevT, prevFace) in (t, face) order, with
+// t >= tMin: the next boundary face the line o + t v enters through.
+void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float entryT, out uint entryFace)
+{
+  entryT = Infinity;
+  entryFace = NoFace;
+  vec3 inv = vec3(v.x != 0.0 ? 1.0 / v.x : Infinity, v.y != 0.0 ? 1.0 / v.y : Infinity,
+    v.z != 0.0 ? 1.0 / v.z : Infinity);
+  int stack[48];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0)
+  {
+    int node = stack[--top];
+    vec4 lo = texelFetch(uBVHNodes, 2 * node);
+    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
+    // Slab test on the padded box (float boxes from double ones).
+    vec3 pad = 1e-5 * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal);
+    vec3 ta = (lo.xyz - pad - o) * inv, tb = (hi.xyz + pad - o) * inv;
+    vec3 tlo = min(ta, tb), thi = max(ta, tb);
+    for (int k = 0; k < 3; ++k)
+    {
+      if (v[k] == 0.0)
+      {
+        bool outside = o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k];
+        tlo[k] = outside ? Infinity : -Infinity;
+        thi[k] = outside ? -Infinity : Infinity;
+      }
+    }
+    float t0 = max(max(tlo.x, tlo.y), tlo.z), t1 = min(min(thi.x, thi.y), thi.z);
+    if (t0 > t1 || t1 < tMin || t0 > entryT)
+    {
+      continue;
+    }
+    int count = int(hi.w), first = int(lo.w);
+    if (count == 0)
+    {
+      if (top + 2 <= 48)
+      {
+        stack[top++] = first;    // right child
+        stack[top++] = node + 1; // left child
+      }
+      continue;
+    }
+    for (int i = first; i < first + count; ++i)
+    {
+      uint f = texelFetch(uBVHFaces, i).x;
+      vec4 p = texelFetch(uFacePlanes, int(f));
+      float denom = dot(p.xyz, v);
+      if (!(denom > 0.0))
+      {
+        continue; // only faces the ray enters by (they face their cell)
+      }
+      float t = (p.w - dot(p.xyz, o)) / denom;
+      bool after = t > prevT || (t == prevT && f > prevFace);
+      bool better = t < entryT || (t == entryT && f < entryFace);
+      if (t < tMin || !after || !better)
+      {
+        continue;
+      }
+      float size;
+      if (DistanceOutsidePolygon(o + t * v, f, size) <= 1e-5 * size)
+      {
+        entryT = t;
+        entryFace = f;
+      }
+    }
+  }
+}
+
+// --- compositing (EmissionAbsorption.h) -------------------------------------
+
+vec4 Lookup(float s)
+{
+  float u = (s - uScalarRange.x) / max(uScalarRange.y - uScalarRange.x, 1e-30);
+  float n = float(textureSize(uTransferFunction, 0).x);
+  return texture(uTransferFunction, vec2((clamp(u, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5));
+}
+
+void Add(inout vec4 acc, vec4 rgba, float len)
+{
+  if (rgba.a <= 0.0 || len <= 0.0)
+  {
+    return;
+  }
+  float alpha = rgba.a >= 1.0 ? 1.0 : 1.0 - pow(1.0 - rgba.a, len / uUnitDistance);
+  float w = (1.0 - acc.a) * alpha;
+  acc.rgb += w * rgba.rgb;
+  acc.a += w;
+}
+
+void AddSegment(inout vec4 acc, float s0, float s1, float len)
+{
+  if (isnan(s0) || isnan(s1) || len <= 0.0)
+  {
+    return;
+  }
+  if (s0 == s1)
+  {
+    Add(acc, Lookup(s0), len);
+    return;
+  }
+  int n = int(clamp(ceil(len / uSampleDistance), 1.0, 512.0));
+  float h = len / float(n);
+  for (int i = 0; i < n && acc.a < 0.995; ++i)
+  {
+    Add(acc, Lookup(mix(s0, s1, (float(i) + 0.5) / float(n))), h);
+  }
+}
+
+// --- the walk (FaceLinkedTracer::Walk) --------------------------------------
+
+// Exit of the current cell: figure 6's nearest plane, near-ties decided by
+// the polygons (interior before boundary), or in a non-convex cell the
+// nearest crossing ahead whose polygon holds the point.
+bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float tol,
+  uint avoidA, uint avoidB, out uint exitFace, out bool exitSide, out float exitT)
+{
+  bool nonConvex = CellIsNonConvex(entryFace, entrySide);
+  float minT = Infinity;
+  float secondT = Infinity;
+  uint f = entryFace;
+  bool side = entrySide;
+  exitFace = NoFace;
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    Next(f, side);
+    if (f == entryFace)
+    {
+      break;
+    }
+    if (f == avoidA || f == avoidB)
+    {
+      continue;
+    }
+    vec4 pl = PlaneTowards(f, side);
+    float denom = dot(pl.xyz, v);
+    if (denom < 0.0)
+    {
+      float s = (pl.w - dot(pl.xyz, o)) / denom;
+      if (s < minT)
+      {
+        secondT = minT;
+        minT = s;
+        exitFace = f;
+        exitSide = side;
+      }
+      else
+      {
+        secondT = min(secondT, s);
+      }
+    }
+  }
+  if (exitFace == NoFace)
+  {
+    return false;
+  }
+  exitT = minT;
+  if (!nonConvex && secondT > minT + tol)
+  {
+    return true; // the common case: one nearest plane
+  }
+  // Second pass over the faces.
+  vec3 xTie = o + max(t, minT) * v;
+  float bestKey = Infinity, bestT = Infinity, closestMiss = Infinity, closestT = Infinity;
+  uint best = NoFace, closest = NoFace;
+  bool bestSide = true, closestSide = true;
+  float inside = 1e-6 * uDiagonal;
+  f = entryFace;
+  side = entrySide;
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    Next(f, side);
+    if (f == entryFace)
+    {
+      break;
+    }
+    if (f == avoidA || f == avoidB)
+    {
+      continue;
+    }
+    vec4 pl = PlaneTowards(f, side);
+    float denom = dot(pl.xyz, v);
+    if (!(denom < 0.0))
+    {
+      continue;
+    }
+    float s = (pl.w - dot(pl.xyz, o)) / denom;
+    float size;
+    if (nonConvex)
+    {
+      float miss = DistanceOutsidePolygon(o + max(t, s) * v, f, size);
+      if (s < t - tol - 0.05 * size)
+      {
+        continue;
+      }
+      miss /= max(size, 1e-30);
+      if (miss <= 1e-5 && s >= t - tol && s < bestT)
+      {
+        best = f; bestSide = side; bestT = s;
+      }
+      if (miss < closestMiss || (miss == closestMiss && s < closestT))
+      {
+        closest = f; closestSide = side; closestMiss = miss; closestT = s;
+      }
+    }
+    else if (s <= minT + tol)
+    {
+      float outside = DistanceOutsidePolygon(xTie, f, size);
+      float key = (outside <= inside ? 0.0 : outside) + (IsBoundary(f) ? inside : 0.0);
+      if (key < bestKey || (key == bestKey && s < bestT))
+      {
+        best = f; bestSide = side; bestKey = key; bestT = s;
+      }
+    }
+  }
+  if (best != NoFace)
+  {
+    exitFace = best; exitSide = bestSide; exitT = bestT;
+  }
+  else if (closest != NoFace)
+  {
+    exitFace = closest; exitSide = closestSide; exitT = closestT;
+  }
+  return true;
+}
+
+float CellValue(uint f, bool front)
+{
+  vec2 v = texelFetch(uFaceCellValues, int(f)).xy;
+  return front ? v.x : v.y;
+}
+
+// Walks one run from a boundary entry; composites the parts in [0, tFar].
+// Returns false when the ray cannot be completed (pixel marked).
+bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tFar, float tol,
+  inout int crossings, inout float tEnd, inout vec4 acc)
+{
+  uint entryFace = startFace;
+  bool entrySide = true;
+  float t = tStart;
+  uint zeroA = NoFace, zeroB = NoFace; // faces crossed since t last advanced
+  while (true)
+  {
+    if (++crossings > uMaxCrossings)
+    {
+      return false;
+    }
+    uint exitFace;
+    bool exitSide;
+    float exitT;
+    if (!ChooseExit(o, v, entryFace, entrySide, t, tol, zeroA, zeroB, exitFace, exitSide, exitT))
+    {
+      return false;
+    }
+    float tExit = max(t, exitT);
+    float a = max(t, 0.0), b = min(tExit, tFar);
+    if (b > a)
+    {
+      float s0, s1;
+      if (uPointScalars == 1)
+      {
+        float fa = FaceScalar(entryFace, o + t * v);
+        float fb = FaceScalar(exitFace, o + tExit * v);
+        float span = tExit - t;
+        s0 = span > 0.0 ? mix(fa, fb, (a - t) / span) : fa;
+        s1 = span > 0.0 ? mix(fa, fb, (b - t) / span) : fb;
+      }
+      else
+      {
+        s0 = s1 = CellValue(entryFace, entrySide);
+      }
+      AddSegment(acc, s0, s1, (b - a) * lenScale);
+    }
+    if (tExit > t + tol)
+    {
+      zeroA = NoFace;
+      zeroB = NoFace;
+    }
+    else
+    {
+      zeroB = zeroA;
+      zeroA = exitFace;
+    }
+    t = tExit;
+    tEnd = tExit;
+    if (IsBoundary(exitFace) || tExit >= tFar || acc.a >= 0.995)
+    {
+      return true;
+    }
+    entryFace = exitFace;
+    entrySide = !exitSide;
+  }
+}
+
+void main()
+{
+  vec2 ndc = 2.0 * texCoord - 1.0;
+  vec4 nearH = uNDCToLocal * vec4(ndc, -1.0, 1.0);
+  vec4 farH = uNDCToLocal * vec4(ndc, 1.0, 1.0);
+  vec3 o = nearH.xyz / nearH.w;
+  vec3 v = farH.xyz / farH.w - o; // t in [0, 1] from the near to the far plane
+  vec4 nearW = uNDCToWorld * vec4(ndc, -1.0, 1.0);
+  vec4 farW = uNDCToWorld * vec4(ndc, 1.0, 1.0);
+  float lenScale = length(farW.xyz / farW.w - nearW.xyz / nearW.w);
+  float tFar = 1.0;
+  if (uUseDepth == 1)
+  {
+    float depth = texture(uOpaqueDepth, texCoord).r;
+    if (depth < 1.0)
+    {
+      vec4 dH = uNDCToLocal * vec4(ndc, 2.0 * depth - 1.0, 1.0);
+      tFar = clamp(dot(dH.xyz / dH.w - o, v) / dot(v, v), 0.0, 1.0);
+    }
+  }
+  float tol = 1e-5 * (uDiagonal + length(o)) / length(v);
+  vec4 acc = vec4(0.0);
+  float tEnd = -Infinity;
+  float prevT = -Infinity;
+  uint prevFace = NoFace;
+  int crossings = 0;
+  bool complete = true;
+  for (int run = 0; run < 64; ++run)
+  {
+    float entryT;
+    uint entryFace;
+    NextEntry(o, v, tEnd - tol, prevT, prevFace, entryT, entryFace);
+    if (entryFace == NoFace || entryT > tFar)
+    {
+      break;
+    }
+    prevT = entryT;
+    prevFace = entryFace;
+    if (!Walk(o, v, lenScale, entryFace, entryT, tFar, tol, crossings, tEnd, acc))
+    {
+      complete = false;
+      break;
+    }
+    if (tEnd >= tFar || acc.a >= 0.995)
+    {
+      break;
+    }
+  }
+  // Rays the walk could not complete are magenta, never silently black.
+  gl_FragData[0] = complete ? acc : vec4(1.0, 0.0, 1.0, 1.0);
+}

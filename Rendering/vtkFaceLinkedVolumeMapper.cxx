@@ -1,0 +1,524 @@
+#include "vtkFaceLinkedVolumeMapper.h"
+
+#include "FaceLinkedGPULayout.h"
+#include "FaceLinkedTraversal.h"
+#include "vtkFaceLinkedStructureArrays.h"
+#include "vtkFaceLinkedVolumeMapperFS.h"
+
+#include "vtkCamera.h"
+#include "vtkCellData.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDataArray.h"
+#include "vtkMatrix4x4.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkOpenGLBufferObject.h"
+#include "vtkOpenGLFramebufferObject.h"
+#include "vtkOpenGLRenderUtilities.h"
+#include "vtkOpenGLRenderWindow.h"
+#include "vtkOpenGLShaderCache.h"
+#include "vtkOpenGLState.h"
+#include "vtkOpenGLVertexArrayObject.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRenderer.h"
+#include "vtkShaderProgram.h"
+#include "vtkSmartPointer.h"
+#include "vtkTextureObject.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+#include "vtk_glew.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+vtkStandardNewMacro(vtkFaceLinkedVolumeMapper);
+
+namespace
+{
+
+// One texture buffer: a buffer object and the texture that views it.
+struct GPUBuffer
+{
+  vtkNew<vtkOpenGLBufferObject> Buffer;
+  vtkNew<vtkTextureObject> Texture;
+  std::size_t Bytes = 0;
+
+  template <typename T>
+  bool Upload(vtkOpenGLRenderWindow* rw, const std::vector<T>& data, int comps, int vtkType,
+    unsigned int internalFormat, std::string& error, const char* what)
+  {
+    const std::size_t texels = data.empty() ? 1 : data.size() * sizeof(T) / (comps * 4);
+    GLint maxTexels = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxTexels);
+    if (texels > static_cast<std::size_t>(maxTexels))
+    {
+      error = std::string("the grid needs ") + std::to_string(texels) + " texels of " + what +
+        ", more than GL_MAX_TEXTURE_BUFFER_SIZE (" + std::to_string(maxTexels) +
+        ") allows: split the grid (e.g. vtkRedistributeDataSetFilter) or use a larger GPU";
+      return false;
+    }
+    std::vector<T> padded = data;
+    if (padded.empty())
+    {
+      padded.resize(comps * 4 / sizeof(T) > 0 ? comps * 4 / sizeof(T) : 1);
+    }
+    this->Buffer->SetType(vtkOpenGLBufferObject::TextureBuffer);
+    if (!this->Buffer->Upload(padded, vtkOpenGLBufferObject::TextureBuffer))
+    {
+      error = std::string("cannot upload ") + what;
+      return false;
+    }
+    this->Texture->SetContext(rw);
+    // Integer and float buffer formats must be named explicitly (VTK 9.2
+    // cannot derive them for integer buffers).
+    this->Texture->SetInternalFormat(internalFormat);
+    if (!this->Texture->CreateTextureBuffer(
+          static_cast<unsigned int>(texels), comps, vtkType, this->Buffer))
+    {
+      error = std::string("cannot create the texture buffer of ") + what;
+      return false;
+    }
+    this->Bytes = padded.size() * sizeof(T);
+    return true;
+  }
+
+  void Release(vtkWindow* w)
+  {
+    this->Texture->ReleaseGraphicsResources(w);
+    this->Buffer->ReleaseGraphicsResources();
+    this->Bytes = 0;
+  }
+};
+
+void ColumnMajor(const vtkMatrix4x4* m, float out[16])
+{
+  for (int r = 0; r < 4; ++r)
+  {
+    for (int c = 0; c < 4; ++c)
+    {
+      out[c * 4 + r] = static_cast<float>(m->GetElement(r, c));
+    }
+  }
+}
+
+} // namespace
+
+struct vtkFaceLinkedVolumeMapper::vtkInternals
+{
+  // Geometry, rebuilt when the input changes.
+  vtkUnstructuredGrid* GeometryFor = nullptr;
+  vtkMTimeType GeometryTime = 0;
+  facelinked::FaceLinkedStructure Structure;
+  std::vector<double> Points;
+  std::unique_ptr<facelinked::FaceLinkedTracer> Tracer;
+  facelinked::GPUStructure Packed;
+  GPUBuffer Planes, Topology, VertexIds, BVHNodes, BVHFaces;
+  // Scalars, rebuilt when the array or the geometry changes.
+  vtkDataArray* ScalarsFor = nullptr;
+  vtkMTimeType ScalarsTime = 0;
+  bool PointScalars = true;
+  GPUBuffer PointBuffer, CellValues;
+  // Transfer function table.
+  vtkMTimeType TransferTime = 0;
+  vtkVolumeProperty* TransferFor = nullptr;
+  vtkNew<vtkTextureObject> TransferTexture;
+  double Range[2] = { 0.0, 1.0 };
+  // Opaque depth, blitted into a framebuffer of our own.
+  vtkNew<vtkTextureObject> DepthTexture;
+  vtkNew<vtkTextureObject> DepthColor;
+  vtkNew<vtkOpenGLFramebufferObject> DepthFBO;
+  int DepthSize[2] = { 0, 0 };
+  int DepthFormat = -2;
+  // Drawing.
+  vtkNew<vtkOpenGLVertexArrayObject> VAO;
+  vtkShaderProgram* PreparedProgram = nullptr;
+  vtkWindow* Window = nullptr;
+  bool GeometryOnGPU = false;
+};
+
+vtkFaceLinkedVolumeMapper::vtkFaceLinkedVolumeMapper()
+  : Internals(new vtkInternals)
+{
+}
+
+vtkFaceLinkedVolumeMapper::~vtkFaceLinkedVolumeMapper() = default;
+
+double vtkFaceLinkedVolumeMapper::GetBytesPerFace() const
+{
+  const std::size_t nf = this->Internals->Structure.NumberOfFaces();
+  return nf ? static_cast<double>(this->GPUMemoryBytes) / static_cast<double>(nf) : 0.0;
+}
+
+void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
+{
+  vtkInternals& in = *this->Internals;
+  for (GPUBuffer* b : { &in.Planes, &in.Topology, &in.VertexIds, &in.BVHNodes, &in.BVHFaces,
+         &in.PointBuffer, &in.CellValues })
+  {
+    b->Release(w);
+  }
+  in.TransferTexture->ReleaseGraphicsResources(w);
+  in.DepthTexture->ReleaseGraphicsResources(w);
+  in.DepthColor->ReleaseGraphicsResources(w);
+  in.DepthFBO->ReleaseGraphicsResources(w);
+  in.VAO->ReleaseGraphicsResources();
+  in.PreparedProgram = nullptr;
+  in.GeometryOnGPU = false;
+  in.ScalarsFor = nullptr;
+  in.TransferFor = nullptr;
+  in.DepthSize[0] = in.DepthSize[1] = 0;
+  this->GPUMemoryBytes = 0;
+}
+
+void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+{
+  vtkInternals& in = *this->Internals;
+  this->LastError.clear();
+  auto fail = [this](const std::string& why)
+  {
+    this->LastError = why;
+    vtkErrorMacro(<< why);
+  };
+  vtkOpenGLRenderWindow* rw =
+    ren ? vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow()) : nullptr;
+  if (!rw || !vol || !vol->GetProperty())
+  {
+    fail("needs an OpenGL render window and a volume with a property");
+    return;
+  }
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  if (!grid || grid->GetNumberOfCells() == 0)
+  {
+    fail("the input is not a vtkUnstructuredGrid with cells");
+    return;
+  }
+  if (in.Window && in.Window != rw)
+  {
+    this->ReleaseGraphicsResources(in.Window);
+  }
+  in.Window = rw;
+
+  // 1. The structure and its GPU copy: only when the input changed.
+  if (in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.GeometryOnGPU)
+  {
+    if (in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.Tracer)
+    {
+      std::string why, warnings;
+      in.Tracer.reset();
+      if (!vtkFaceLinkedStructureArrays::Obtain(grid, in.Structure, in.Points, why, warnings))
+      {
+        fail("cannot build the face-linked structure: " + why);
+        return;
+      }
+      if (!warnings.empty())
+      {
+        vtkWarningMacro(<< warnings);
+      }
+      in.Tracer = std::make_unique<facelinked::FaceLinkedTracer>(
+        in.Structure, in.Points.data(), static_cast<std::int64_t>(in.Points.size() / 3));
+      if (!facelinked::PackForGPU(*in.Tracer, in.Packed))
+      {
+        fail("the boundary has more faces than the GPU BVH can address (2^24)");
+        return;
+      }
+    }
+    std::string err;
+    const bool ok =
+      in.Planes.Upload(rw, in.Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, err, "face planes") &&
+      in.Topology.Upload(rw, in.Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, err, "face links") &&
+      in.VertexIds.Upload(rw, in.Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "vertex ids") &&
+      in.BVHNodes.Upload(rw, in.Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, err, "BVH nodes") &&
+      in.BVHFaces.Upload(rw, in.Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "BVH faces");
+    if (!ok)
+    {
+      fail(err);
+      return;
+    }
+    in.GeometryFor = grid;
+    in.GeometryTime = grid->GetMTime();
+    in.GeometryOnGPU = true;
+    in.ScalarsFor = nullptr; // the scalar buffers depend on the geometry
+    ++this->NumberOfGeometryUploads;
+  }
+
+  // 2. The active scalars: point values in the point buffer, or per-face
+  // front/back cell values. Only the buffer the association needs exists.
+  int cellFlag = 0;
+  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode,
+    this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
+  {
+    fail("the input has no scalars for the chosen scalar mode and array");
+    return;
+  }
+  const bool pointScalars = cellFlag == 0;
+  if (in.ScalarsFor != scalars || in.ScalarsTime < scalars->GetMTime() ||
+    in.PointScalars != pointScalars)
+  {
+    const vtkIdType expected = pointScalars ? grid->GetNumberOfPoints() : grid->GetNumberOfCells();
+    if (scalars->GetNumberOfTuples() != expected)
+    {
+      fail("the scalar array has " + std::to_string(scalars->GetNumberOfTuples()) +
+        " tuples, the grid has " + std::to_string(expected) + (pointScalars ? " points" : " cells"));
+      return;
+    }
+    std::vector<facelinked::GPUPoint> pts = in.Packed.Points;
+    if (pointScalars)
+    {
+      for (std::size_t i = 0; i < pts.size(); ++i)
+      {
+        pts[i].Scalar = static_cast<float>(scalars->GetComponent(static_cast<vtkIdType>(i), 0));
+      }
+    }
+    std::string err;
+    if (!in.PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, err, "points"))
+    {
+      fail(err);
+      return;
+    }
+    std::vector<float> cellValues;
+    if (!pointScalars)
+    {
+      const facelinked::FaceLinkedStructure& s = in.Structure;
+      cellValues.resize(2 * s.NumberOfFaces());
+      for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
+      {
+        cellValues[2 * f] = static_cast<float>(scalars->GetComponent(s.FrontCell[f], 0));
+        cellValues[2 * f + 1] = s.BackCell[f] == facelinked::NoCell
+          ? 0.0f
+          : static_cast<float>(scalars->GetComponent(s.BackCell[f], 0));
+      }
+    }
+    if (!in.CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, err, "cell values"))
+    {
+      fail(err);
+      return;
+    }
+    in.ScalarsFor = scalars;
+    in.ScalarsTime = scalars->GetMTime();
+    in.PointScalars = pointScalars;
+  }
+
+  // 3. The transfer functions, tabulated over their node range.
+  vtkVolumeProperty* prop = vol->GetProperty();
+  if (in.TransferFor != prop || in.TransferTime < prop->GetMTime() ||
+    in.TransferTime < prop->GetRGBTransferFunction(0)->GetMTime() ||
+    in.TransferTime < prop->GetScalarOpacity(0)->GetMTime())
+  {
+    vtkColorTransferFunction* color = prop->GetRGBTransferFunction(0);
+    vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
+    double cr[2], orange[2];
+    color->GetRange(cr);
+    opacity->GetRange(orange);
+    in.Range[0] = std::min(cr[0], orange[0]);
+    in.Range[1] = std::max(cr[1], orange[1]);
+    if (!(in.Range[1] > in.Range[0]))
+    {
+      in.Range[1] = in.Range[0] + 1.0;
+    }
+    const int n = this->TransferFunctionSize;
+    std::vector<double> rgb(3 * n), a(n);
+    color->GetTable(in.Range[0], in.Range[1], n, rgb.data());
+    opacity->GetTable(in.Range[0], in.Range[1], n, a.data());
+    std::vector<float> table(4 * n);
+    for (int i = 0; i < n; ++i)
+    {
+      table[4 * i] = static_cast<float>(rgb[3 * i]);
+      table[4 * i + 1] = static_cast<float>(rgb[3 * i + 1]);
+      table[4 * i + 2] = static_cast<float>(rgb[3 * i + 2]);
+      table[4 * i + 3] = static_cast<float>(a[i]);
+    }
+    in.TransferTexture->SetContext(rw);
+    in.TransferTexture->SetWrapS(vtkTextureObject::ClampToEdge);
+    in.TransferTexture->SetWrapT(vtkTextureObject::ClampToEdge);
+    in.TransferTexture->SetMinificationFilter(vtkTextureObject::Linear);
+    in.TransferTexture->SetMagnificationFilter(vtkTextureObject::Linear);
+    in.TransferTexture->SetInternalFormat(GL_RGBA32F);
+    if (!in.TransferTexture->Create2DFromRaw(n, 1, 4, VTK_FLOAT, table.data()))
+    {
+      fail("cannot create the transfer-function texture");
+      return;
+    }
+    in.TransferFor = prop;
+    in.TransferTime = prop->GetMTime();
+    in.TransferTime = std::max(in.TransferTime, color->GetMTime());
+    in.TransferTime = std::max(in.TransferTime, opacity->GetMTime());
+  }
+  this->GPUMemoryBytes = static_cast<vtkIdType>(in.Planes.Bytes + in.Topology.Bytes +
+    in.VertexIds.Bytes + in.BVHNodes.Bytes + in.BVHFaces.Bytes + in.PointBuffer.Bytes +
+    in.CellValues.Bytes) + 16 * this->TransferFunctionSize;
+
+  // 4. The opaque geometry's depth, so rays stop at it.
+  int width = 0, height = 0, x0 = 0, y0 = 0;
+  ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+  if (width <= 0 || height <= 0)
+  {
+    return;
+  }
+  vtkOpenGLState* state = rw->GetState();
+  // Blit (not copy) the depth of whatever framebuffer the renderer draws
+  // into: it may be multisampled, and ParaView renders into its own
+  // framebuffers, not into 0 (vtkOpenGLGPUVolumeRayCastMapper does the
+  // same). A depth blit needs our depth texture in the source's format.
+  GLint drawFramebuffer = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &drawFramebuffer);
+  state->PushReadFramebufferBinding();
+  state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
+  GLint depthBits = 0, stencilBits = 0, depthType = 0;
+  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+    GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depthBits);
+  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+    GL_FRAMEBUFFER_ATTACHMENT_STENCIL_SIZE, &stencilBits);
+  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+    GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &depthType);
+  const int depthFormat = stencilBits > 0 ? -1
+    : depthType == GL_FLOAT                 ? vtkTextureObject::Float32
+    : depthBits >= 32                       ? vtkTextureObject::Fixed32
+    : depthBits >= 24                       ? vtkTextureObject::Fixed24
+                                            : vtkTextureObject::Fixed16;
+  const bool hasDepth = depthBits > 0;
+  if (hasDepth &&
+    (in.DepthSize[0] != width || in.DepthSize[1] != height || in.DepthFormat != depthFormat))
+  {
+    for (vtkTextureObject* t : { in.DepthTexture.GetPointer(), in.DepthColor.GetPointer() })
+    {
+      t->ReleaseGraphicsResources(rw);
+      t->SetContext(rw);
+      t->SetWrapS(vtkTextureObject::ClampToEdge);
+      t->SetWrapT(vtkTextureObject::ClampToEdge);
+      t->SetMinificationFilter(vtkTextureObject::Nearest);
+      t->SetMagnificationFilter(vtkTextureObject::Nearest);
+    }
+    if (depthFormat < 0)
+    {
+      in.DepthTexture->AllocateDepthStencil(width, height);
+    }
+    else
+    {
+      in.DepthTexture->AllocateDepth(width, height, depthFormat);
+    }
+    in.DepthColor->Allocate2D(width, height, 4, VTK_UNSIGNED_CHAR);
+    in.DepthFBO->ReleaseGraphicsResources(rw);
+    in.DepthFBO->SetContext(rw);
+    state->PushDrawFramebufferBinding();
+    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    in.DepthFBO->AddDepthAttachment(in.DepthTexture);
+    in.DepthFBO->AddColorAttachment(0, in.DepthColor);
+    state->PopDrawFramebufferBinding();
+    in.DepthSize[0] = width;
+    in.DepthSize[1] = height;
+    in.DepthFormat = depthFormat;
+  }
+  if (hasDepth)
+  {
+    state->PushDrawFramebufferBinding();
+    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    state->vtkglBlitFramebuffer(x0, y0, x0 + width, y0 + height, 0, 0, width, height,
+      GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    state->PopDrawFramebufferBinding();
+  }
+  state->PopReadFramebufferBinding();
+
+  // 5. The pass: a full-viewport quad running the walk per pixel.
+  const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
+  vtkShaderProgram* program =
+    rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), vtkFaceLinkedVolumeMapperFS, "");
+  if (!program)
+  {
+    fail("the face-linked ray-casting shader does not compile or link (see the error above)");
+    return;
+  }
+  if (in.PreparedProgram != program)
+  {
+    in.VAO->ReleaseGraphicsResources();
+    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, in.VAO, program))
+    {
+      fail("cannot prepare the full-screen quad");
+      return;
+    }
+    in.PreparedProgram = program;
+  }
+
+  // Matrices: clip space -> model (the volume's frame) -> local frame.
+  vtkCamera* cam = ren->GetActiveCamera();
+  const double aspect = static_cast<double>(width) / height;
+  vtkNew<vtkMatrix4x4> worldToNdc, modelToNdc, ndcToModel, ndcToWorld, toLocal, ndcToLocal;
+  worldToNdc->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0));
+  vtkMatrix4x4::Multiply4x4(worldToNdc, vol->GetMatrix(), modelToNdc);
+  vtkMatrix4x4::Invert(modelToNdc, ndcToModel);
+  vtkMatrix4x4::Invert(worldToNdc, ndcToWorld);
+  toLocal->Identity();
+  for (int k = 0; k < 3; ++k)
+  {
+    toLocal->SetElement(k, 3, -in.Structure.Origin[k]);
+  }
+  vtkMatrix4x4::Multiply4x4(toLocal, ndcToModel, ndcToLocal);
+  float m[16];
+  ColumnMajor(ndcToLocal, m);
+  program->SetUniformMatrix4x4("uNDCToLocal", m);
+  ColumnMajor(ndcToWorld, m);
+  program->SetUniformMatrix4x4("uNDCToWorld", m);
+
+  struct Binding
+  {
+    const char* Name;
+    vtkTextureObject* Texture;
+  };
+  const Binding bindings[] = { { "uFacePlanes", in.Planes.Texture },
+    { "uFaceTopology", in.Topology.Texture }, { "uVertexIds", in.VertexIds.Texture },
+    { "uPoints", in.PointBuffer.Texture }, { "uFaceCellValues", in.CellValues.Texture },
+    { "uBVHNodes", in.BVHNodes.Texture }, { "uBVHFaces", in.BVHFaces.Texture },
+    { "uTransferFunction", in.TransferTexture }, { "uOpaqueDepth", in.DepthTexture } };
+  for (const Binding& b : bindings)
+  {
+    b.Texture->Activate();
+    program->SetUniformi(b.Name, b.Texture->GetTextureUnit());
+  }
+  const float range[2] = { static_cast<float>(in.Range[0]), static_cast<float>(in.Range[1]) };
+  program->SetUniform2f("uScalarRange", range);
+  program->SetUniformf("uUnitDistance", static_cast<float>(prop->GetScalarOpacityUnitDistance(0)));
+  const double diag = in.Tracer->Diagonal();
+  // World units: the model diagonal scaled by the volume's matrix (its
+  // mean linear scale).
+  const double scale = std::cbrt(std::abs(vol->GetMatrix()->Determinant()));
+  const double sample = this->SampleDistance > 0.0 ? this->SampleDistance : diag * scale / 500.0;
+  program->SetUniformf("uSampleDistance", static_cast<float>(sample));
+  program->SetUniformi("uPointScalars", in.PointScalars ? 1 : 0);
+  program->SetUniformi("uMaxLoop", static_cast<int>(in.Packed.MaxFacesPerCell) + 1);
+  program->SetUniformi("uMaxCrossings",
+    static_cast<int>(std::min<std::size_t>(2 * in.Structure.NumberOfFaces() + 64, 1u << 20)));
+  program->SetUniformf("uDiagonal", static_cast<float>(diag));
+  program->SetUniformi("uUseDepth", hasDepth ? 1 : 0);
+
+  {
+    vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
+    vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+    vtkOpenGLState::ScopedglDepthMask depthMask(state);
+    vtkOpenGLState::ScopedglBlendFuncSeparate blendFunc(state);
+    state->vtkglDisable(GL_DEPTH_TEST);
+    state->vtkglDepthMask(GL_FALSE);
+    state->vtkglEnable(GL_BLEND);
+    // Premultiplied colour composited over what is already drawn.
+    state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    in.VAO->Bind();
+    vtkOpenGLRenderUtilities::DrawFullScreenQuad();
+    in.VAO->Release();
+  }
+  for (const Binding& b : bindings)
+  {
+    b.Texture->Deactivate();
+  }
+}
+
+void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "SampleDistance: " << this->SampleDistance << "\n";
+  os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
+  os << indent << "GPUMemoryBytes: " << this->GPUMemoryBytes << "\n";
+  os << indent << "LastError: " << this->LastError << "\n";
+}

@@ -1,0 +1,107 @@
+/**
+ * @class   vtkFaceLinkedVolumeMapper
+ * @brief   GPU raycasting of polyhedral unstructured grids through the
+ *          face-linked structure, with no tetrahedralization
+ *
+ * vtkFaceLinkedVolumeMapper volume-renders any vtkUnstructuredGrid of linear
+ * 3D cells and polyhedra. It uses the face-linked structure attached by
+ * vtkFaceLinkedGrid when present and current (and builds it otherwise),
+ * uploads it as texture buffers (layout: Module/FaceLinkedGPULayout.h) and
+ * runs, per pixel, the single loop over face links of Muigg et al.
+ * (figure 6) in a fragment shader, compositing front to back.
+ *
+ * It follows VTK's volume mappers: the vtkVolumeProperty's colour and
+ * scalar-opacity transfer functions with the same ScalarOpacityUnitDistance
+ * meaning as vtkOpenGLGPUVolumeRayCastMapper (alpha = 1 - (1 - a)^(L/u),
+ * L in world units), point or cell scalars chosen by ScalarMode /
+ * SelectScalarArray, rays that stop at opaque geometry (the depth buffer),
+ * a camera inside the volume (rays start at the near plane), parallel and
+ * perspective projection, the volume's matrix, several volumes.
+ *
+ * Rays that leave a non-convex mesh and enter it again are followed through
+ * every entry (a BVH over the boundary faces). Point scalars vary linearly
+ * along each cell segment between their values on the entry and exit faces
+ * (mean value coordinates) and are sampled every SampleDistance; cell
+ * scalars are integrated exactly per segment. The transfer functions are
+ * tabulated (TransferFunctionSize entries) over their node range.
+ *
+ * Rays the shader cannot complete (bounded steps) are drawn magenta.
+ *
+ * @warning Needs OpenGL 3.2 with texture buffers; errors (no OpenGL render
+ * window, a grid larger than GL_MAX_TEXTURE_BUFFER_SIZE, a shader that does
+ * not compile) are reported with vtkErrorMacro and nothing is drawn.
+ *
+ * @sa vtkFaceLinkedGrid vtkFaceLinkedReferenceRenderer vtkFaceLinkedEGLRenderWindow
+ */
+#ifndef vtkFaceLinkedVolumeMapper_h
+#define vtkFaceLinkedVolumeMapper_h
+
+#include "FaceLinkedModule.h" // for export macro
+#include "vtkUnstructuredGridVolumeMapper.h"
+
+#include <memory> // for std::unique_ptr
+#include <string> // for std::string
+
+class FACELINKED_EXPORT vtkFaceLinkedVolumeMapper : public vtkUnstructuredGridVolumeMapper
+{
+public:
+  static vtkFaceLinkedVolumeMapper* New();
+  vtkTypeMacro(vtkFaceLinkedVolumeMapper, vtkUnstructuredGridVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  void ReleaseGraphicsResources(vtkWindow*) override;
+
+  ///@{
+  /**
+   * Sampling step along cell segments for point scalars, in world units;
+   * 0 (default) means 1/500 of the grid's diagonal.
+   */
+  vtkSetClampMacro(SampleDistance, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(SampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Entries of the transfer-function table (default 1024).
+   */
+  vtkSetClampMacro(TransferFunctionSize, int, 2, 65536);
+  vtkGetMacro(TransferFunctionSize, int);
+  ///@}
+
+  /**
+   * Bytes on the GPU for the current input (all buffers), and per face.
+   */
+  vtkGetMacro(GPUMemoryBytes, vtkIdType);
+  double GetBytesPerFace() const;
+
+  /**
+   * Number of uploads of the geometry so far (tests use it: changing the
+   * transfer function, camera or window size uploads no geometry).
+   */
+  vtkGetMacro(NumberOfGeometryUploads, int);
+
+  /**
+   * The last error, empty after a successful render.
+   */
+  const char* GetLastError() const { return this->LastError.c_str(); }
+
+protected:
+  vtkFaceLinkedVolumeMapper();
+  ~vtkFaceLinkedVolumeMapper() override;
+
+  double SampleDistance = 0.0;
+  int TransferFunctionSize = 1024;
+  vtkIdType GPUMemoryBytes = 0;
+  int NumberOfGeometryUploads = 0;
+  std::string LastError;
+
+private:
+  vtkFaceLinkedVolumeMapper(const vtkFaceLinkedVolumeMapper&) = delete;
+  void operator=(const vtkFaceLinkedVolumeMapper&) = delete;
+
+  struct vtkInternals;
+  std::unique_ptr<vtkInternals> Internals;
+};
+
+#endif
