@@ -490,7 +490,8 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   program->SetUniformi("uPointScalars", in.PointScalars ? 1 : 0);
   program->SetUniformi("uMaxLoop", static_cast<int>(in.Packed.MaxFacesPerCell) + 1);
   program->SetUniformi("uMaxCrossings",
-    static_cast<int>(std::min<std::size_t>(2 * in.Structure.NumberOfFaces() + 64, 1u << 20)));
+    static_cast<int>(std::min<std::size_t>(2 * in.Structure.NumberOfFaces() + 64,
+      static_cast<std::size_t>(this->MaximumNumberOfCrossings))));
   program->SetUniformf("uDiagonal", static_cast<float>(diag));
   program->SetUniformi("uUseDepth", hasDepth ? 1 : 0);
 
@@ -511,6 +512,40 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   for (const Binding& b : bindings)
   {
     b.Texture->Deactivate();
+  }
+  this->NumberOfIncompleteRays = 0;
+  if (this->CountIncompleteRays && hasDepth)
+  {
+    // The shader writes exactly (1, 0, 1, 1) for such rays; with alpha 1
+    // the blend leaves it unchanged.
+    std::vector<unsigned char> pixels(4 * static_cast<std::size_t>(width) * height);
+    // The render framebuffer may be multisampled (glReadPixels fails on
+    // it): resolve what was drawn into our own single-sampled colour
+    // texture with a blit, then read that.
+    GLint drawBuffer = GL_COLOR_ATTACHMENT0;
+    glGetIntegerv(GL_DRAW_BUFFER0, &drawBuffer);
+    state->PushReadFramebufferBinding();
+    state->PushDrawFramebufferBinding();
+    state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
+    state->vtkglReadBuffer(static_cast<unsigned int>(drawBuffer));
+    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    state->vtkglBlitFramebuffer(x0, y0, x0 + width, y0 + height, 0, 0, width, height,
+      GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    in.DepthFBO->Bind(GL_READ_FRAMEBUFFER);
+    state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+    state->PopDrawFramebufferBinding();
+    state->PopReadFramebufferBinding();
+    for (std::size_t i = 0; i < pixels.size(); i += 4)
+    {
+      this->NumberOfIncompleteRays +=
+        pixels[i] == 255 && pixels[i + 1] == 0 && pixels[i + 2] == 255 ? 1 : 0;
+    }
+    if (this->NumberOfIncompleteRays > 0)
+    {
+      vtkWarningMacro(<< this->NumberOfIncompleteRays
+                      << " rays could not be completed; their pixels are magenta.");
+    }
   }
 }
 

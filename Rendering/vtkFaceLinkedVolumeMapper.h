@@ -25,7 +25,8 @@
  * scalars are integrated exactly per segment. The transfer functions are
  * tabulated (TransferFunctionSize entries) over their node range.
  *
- * Rays the shader cannot complete (bounded steps) are drawn magenta.
+ * Rays the shader cannot complete (bounded steps) are drawn magenta and
+ * counted (GetNumberOfIncompleteRays), never silently black.
  *
  * @warning Needs OpenGL 3.2 with texture buffers; errors (no OpenGL render
  * window, a grid larger than GL_MAX_TEXTURE_BUFFER_SIZE, a shader that does
@@ -63,10 +64,32 @@ public:
 
   ///@{
   /**
+   * Bound on the cell crossings of one ray (default 16384, and never more
+   * than twice the number of faces): a ray that needs more is given up and
+   * drawn magenta. It keeps a pathological ray from stalling the GPU.
+   */
+  vtkSetClampMacro(MaximumNumberOfCrossings, int, 16, VTK_INT_MAX);
+  vtkGetMacro(MaximumNumberOfCrossings, int);
+  ///@}
+
+  ///@{
+  /**
    * Entries of the transfer-function table (default 1024).
    */
   vtkSetClampMacro(TransferFunctionSize, int, 2, 65536);
   vtkGetMacro(TransferFunctionSize, int);
+  ///@}
+
+  ///@{
+  /**
+   * Count the pixels whose ray the shader could not complete (they are drawn
+   * magenta, (1, 0, 1)) after each render, by reading the viewport back
+   * (default on; costs one glReadPixels). A warning reports them.
+   */
+  vtkSetMacro(CountIncompleteRays, bool);
+  vtkGetMacro(CountIncompleteRays, bool);
+  vtkBooleanMacro(CountIncompleteRays, bool);
+  vtkGetMacro(NumberOfIncompleteRays, vtkIdType);
   ///@}
 
   /**
@@ -92,8 +115,11 @@ protected:
 
   double SampleDistance = 0.0;
   int TransferFunctionSize = 1024;
+  int MaximumNumberOfCrossings = 16384;
   vtkIdType GPUMemoryBytes = 0;
   int NumberOfGeometryUploads = 0;
+  bool CountIncompleteRays = true;
+  vtkIdType NumberOfIncompleteRays = 0;
   std::string LastError;
 
 private:

@@ -1,8 +1,9 @@
 """Command line: python3 -m facelinked {info,render} ...
 
   info MESH [--json]       build the face-linked structure, print statistics
-  render [MESH] [options]  volume-render to PNG (no MESH: the embedded
-                           default dataset, the OpenFOAM flange)
+  render [MESH] [options]  volume-render to PNG with the GPU mapper (or
+                           --backend cpu); no MESH: the embedded default
+                           dataset, the OpenFOAM flange
 """
 
 import argparse
@@ -75,13 +76,22 @@ def cmd_render(args):
     prop = scene.default_property(lo, hi, diag / 20.0 * args.opacity_scale)
     ren = scene.default_renderer(out, args.azimuth, args.elevation, args.parallel)
     w, h = args.size
-    if args.backend != "cpu":
-        print(f"error: backend {args.backend!r} is not available yet (use --backend cpu)", file=sys.stderr)
-        return 2
     t0 = time.perf_counter()
-    image, ref = scene.reference_image(out, ren, prop, w, h, name, assoc, args.step)
-    seconds = time.perf_counter() - t0
-    rgb = scene.composite_over(scene.rgba_to_numpy(image))
+    if args.backend == "gpu":
+        try:
+            rgb, mapper, _ = scene.gpu_image(out, ren, prop, w, h, name, assoc, args.step)
+        except RuntimeError as e:
+            print(f"error: {e} (try --backend cpu)", file=sys.stderr)
+            return 1
+        backend = (f"gpu (vtkFaceLinkedVolumeMapper, EGL), {w}x{h}, {time.perf_counter() - t0:.2f} s "
+                   f"incl. upload and shader compile, {mapper.GetBytesPerFace():.1f} GPU bytes/face")
+        incomplete = mapper.GetNumberOfIncompleteRays()
+    else:
+        image, ref = scene.reference_image(out, ren, prop, w, h, name, assoc, args.step)
+        rgb = scene.composite_over(scene.rgba_to_numpy(image))
+        backend = (f"cpu reference, {w}x{h}, {time.perf_counter() - t0:.2f} s, "
+                   f"{ref.GetNumberOfSegments()} cell segments")
+        incomplete = ref.GetNumberOfIncompleteRays()
     scene.write_png(rgb, args.out)
     print(f"mesh          {path}")
     print(f"cells         {stats['cells']} ({stats['faces']} faces, {stats['boundary_faces']} on the boundary)")
@@ -89,10 +99,10 @@ def cmd_render(args):
     print(f"bytes/face    {stats['bytes_per_face']}")
     print(f"build         {stats['build_seconds']} s")
     print(f"array         {name} ({assoc} data, range {lo:g} .. {hi:g})")
-    print(f"backend       cpu reference, {w}x{h}, {seconds:.2f} s, {ref.GetNumberOfSegments()} cell segments")
-    print(f"incomplete    {ref.GetNumberOfIncompleteRays()} rays")
+    print(f"backend       {backend}")
+    print(f"incomplete    {incomplete} rays")
     print(f"wrote         {args.out}")
-    return 0 if ref.GetNumberOfIncompleteRays() == 0 else 1
+    return 0 if incomplete == 0 else 1
 
 
 def main(argv=None):
@@ -109,7 +119,9 @@ def main(argv=None):
     p.add_argument("--association", choices=("point", "cell"), help="force point or cell data")
     p.add_argument("--size", nargs=2, type=int, default=(512, 512), metavar=("W", "H"))
     p.add_argument("--out", default="facelinked.png")
-    p.add_argument("--backend", default="cpu", help="cpu (reference ray tracer)")
+    p.add_argument("--backend", default="gpu", choices=("gpu", "cpu"),
+                   help="gpu: vtkFaceLinkedVolumeMapper in a headless EGL window (default); "
+                        "cpu: the double-precision reference ray tracer")
     p.add_argument("--azimuth", type=float, default=30.0)
     p.add_argument("--elevation", type=float, default=30.0)
     p.add_argument("--parallel", action="store_true", help="parallel projection")

@@ -177,6 +177,48 @@ def reference_image(grid, renderer, prop, width, height, array=None, association
     return image, ref
 
 
+def gpu_image(grid, renderer, prop, width, height, array=None, association="point",
+              sample_distance=0.0, volume=None, window=None, extra_props=()):
+    """Renders with vtkFaceLinkedVolumeMapper in a headless EGL window (no X
+    server). Returns (RGB float array (h, w, 3) composited over the
+    renderer's background, mapper, window). Raises RuntimeError when no
+    EGL context can be made or the mapper reports an error."""
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from . import vtkFaceLinkedEGLRenderWindow, vtkFaceLinkedVolumeMapper
+
+    win = window or vtkFaceLinkedEGLRenderWindow()
+    if not win.InitializeEGL():
+        raise RuntimeError("no EGL OpenGL context: " + win.GetEGLError())
+    win.SetSize(width, height)
+    if not win.HasRenderer(renderer):
+        win.AddRenderer(renderer)
+    mapper = vtkFaceLinkedVolumeMapper()
+    mapper.SetInputData(grid)
+    if array:
+        mapper.SetScalarMode(SCALAR_MODES[association])
+        mapper.SelectScalarArray(array)
+    mapper.SetSampleDistance(sample_distance)
+    if volume is None:
+        volume = vtkVolume()
+        volume.SetProperty(prop)
+    volume.SetMapper(mapper)
+    renderer.AddVolume(volume)
+    for p in extra_props:
+        renderer.AddActor(p)
+    win.Render()
+    if mapper.GetLastError():
+        raise RuntimeError("GPU rendering failed: " + mapper.GetLastError())
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.SetInputBufferTypeToRGB()
+    grab.Update()
+    w, h, _ = grab.GetOutput().GetDimensions()
+    rgb = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(h, w, 3) / 255.0
+    return rgb, mapper, win
+
+
 def rgba_to_numpy(image):
     """(height, width, 4) float array of a premultiplied RGBA vtkImageData."""
     from vtkmodules.util.numpy_support import vtk_to_numpy

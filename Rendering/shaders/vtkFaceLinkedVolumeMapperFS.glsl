@@ -404,6 +404,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tF
   bool entrySide = true;
   float t = tStart;
   uint zeroA = NoFace, zeroB = NoFace; // faces crossed since t last advanced
+  int zeroSteps = 0;
   while (true)
   {
     if (++crossings > uMaxCrossings)
@@ -440,11 +441,20 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tF
     {
       zeroA = NoFace;
       zeroB = NoFace;
+      zeroSteps = 0;
     }
     else
     {
       zeroB = zeroA;
       zeroA = exitFace;
+      // In float32, warped faces can leave a cycle of three or more cells
+      // meeting at a point; after a few zero-length steps nudge the ray
+      // forward by a few tolerances (a negligible length) to leave it.
+      if (++zeroSteps > 4)
+      {
+        tExit += 8.0 * tol;
+        zeroSteps = 0;
+      }
     }
     t = tExit;
     tEnd = tExit;
