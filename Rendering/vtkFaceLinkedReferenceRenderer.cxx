@@ -35,7 +35,14 @@ vtkStandardNewMacro(vtkFaceLinkedReferenceRenderer);
 struct vtkFaceLinkedReferenceRenderer::vtkInternals
 {
   vtkNew<vtkFaceLinkedRayTracer> RayTracer;
+  vtkSmartPointer<vtkFloatArray> OpaqueDepth;
 };
+
+void vtkFaceLinkedReferenceRenderer::SetOpaqueDepth(vtkFloatArray* depth)
+{
+  this->Internals->OpaqueDepth = depth;
+  this->Modified();
+}
 
 namespace
 {
@@ -282,6 +289,18 @@ bool vtkFaceLinkedReferenceRenderer::Render(
   image->GetPointData()->SetScalars(rgba);
   float* out = rgba->GetPointer(0);
 
+  const float* depth = nullptr;
+  if (in.OpaqueDepth)
+  {
+    if (in.OpaqueDepth->GetNumberOfTuples() != static_cast<vtkIdType>(width) * height ||
+      in.OpaqueDepth->GetNumberOfComponents() != 1)
+    {
+      vtkErrorMacro(<< "the opaque depth has " << in.OpaqueDepth->GetNumberOfTuples()
+                    << " values, the image " << static_cast<vtkIdType>(width) * height);
+      return false;
+    }
+    depth = in.OpaqueDepth->GetPointer(0);
+  }
   std::atomic<vtkIdType> incomplete{ 0 }, segmentsTotal{ 0 };
   std::atomic<int> nextRow{ 0 };
   auto worker = [&]()
@@ -318,8 +337,17 @@ bool vtkFaceLinkedReferenceRenderer::Render(
         // shared.
         const double len =
           glm::length(unprojectWith(mw, x, y, 1.0) - unprojectWith(mw, x, y, -1.0));
+        // Rays end at the far plane, or at opaque geometry: the depth's
+        // point on this pixel's ray, as a fraction of near -> far.
+        double tMax = 1.0;
+        if (depth && depth[static_cast<std::size_t>(row) * width + col] < 1.0f)
+        {
+          const double z = 2.0 * depth[static_cast<std::size_t>(row) * width + col] - 1.0;
+          const glm::dvec3 hit = unproject(x, y, z);
+          tMax = std::clamp(glm::dot(hit - nearP, dir) / glm::dot(dir, dir), 0.0, 1.0);
+        }
         segments.clear();
-        const facelinked::TraceStatus st = tracer.Trace(nearP, dir, 0.0, 1.0, segments);
+        const facelinked::TraceStatus st = tracer.Trace(nearP, dir, 0.0, tMax, segments);
         float* px = out + 4 * (static_cast<std::size_t>(row) * width + col);
         if (st != facelinked::TraceStatus::Ok)
         {

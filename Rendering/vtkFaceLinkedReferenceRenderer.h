@@ -42,6 +42,7 @@
 #include <memory> // for std::unique_ptr
 #include <string> // for std::string
 
+class vtkFloatArray;
 class vtkImageData;
 class vtkRenderer;
 class vtkUnstructuredGrid;
@@ -87,6 +88,14 @@ public:
   vtkSetClampMacro(NumberOfThreads, int, 0, 1024);
   vtkGetMacro(NumberOfThreads, int);
   ///@}
+
+  /**
+   * Optional depth of opaque geometry, as vtkRenderWindow::GetZbufferData
+   * gives it (window depth in [0, 1], one float per pixel, row 0 at the
+   * bottom, the size of the rendered image): rays stop there, as the GPU
+   * mapper's do at the depth buffer. Null (default) for none.
+   */
+  void SetOpaqueDepth(vtkFloatArray* depth);
 
   /**
    * Renders the volume (its property and matrix) as seen by the renderer's

@@ -138,6 +138,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkShaderProgram* PreparedProgram = nullptr;
   vtkWindow* Window = nullptr;
   bool GeometryOnGPU = false;
+  std::size_t GridBytes = 0; ///< the grid's buffers (not the transfer function)
 };
 
 vtkFaceLinkedVolumeMapper::vtkFaceLinkedVolumeMapper()
@@ -150,7 +151,7 @@ vtkFaceLinkedVolumeMapper::~vtkFaceLinkedVolumeMapper() = default;
 double vtkFaceLinkedVolumeMapper::GetBytesPerFace() const
 {
   const std::size_t nf = this->Internals->Structure.NumberOfFaces();
-  return nf ? static_cast<double>(this->GPUMemoryBytes) / static_cast<double>(nf) : 0.0;
+  return nf ? static_cast<double>(this->Internals->GridBytes) / static_cast<double>(nf) : 0.0;
 }
 
 void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
@@ -172,6 +173,7 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   in.TransferFor = nullptr;
   in.DepthSize[0] = in.DepthSize[1] = 0;
   this->GPUMemoryBytes = 0;
+  in.GridBytes = 0;
 }
 
 void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
@@ -348,9 +350,9 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     in.TransferTime = std::max(in.TransferTime, color->GetMTime());
     in.TransferTime = std::max(in.TransferTime, opacity->GetMTime());
   }
-  this->GPUMemoryBytes = static_cast<vtkIdType>(in.Planes.Bytes + in.Topology.Bytes +
-    in.VertexIds.Bytes + in.BVHNodes.Bytes + in.BVHFaces.Bytes + in.PointBuffer.Bytes +
-    in.CellValues.Bytes) + 16 * this->TransferFunctionSize;
+  in.GridBytes = in.Planes.Bytes + in.Topology.Bytes + in.VertexIds.Bytes + in.BVHNodes.Bytes +
+    in.BVHFaces.Bytes + in.PointBuffer.Bytes + in.CellValues.Bytes;
+  this->GPUMemoryBytes = static_cast<vtkIdType>(in.GridBytes) + 16 * this->TransferFunctionSize;
 
   // 4. The opaque geometry's depth, so rays stop at it.
   int width = 0, height = 0, x0 = 0, y0 = 0;

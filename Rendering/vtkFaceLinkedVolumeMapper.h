@@ -93,7 +93,9 @@ public:
   ///@}
 
   /**
-   * Bytes on the GPU for the current input (all buffers), and per face.
+   * Bytes on the GPU for the current input (all buffers and the transfer
+   * function table), and the grid's buffers per face (without the table).
+   * Zero after ReleaseGraphicsResources.
    */
   vtkGetMacro(GPUMemoryBytes, vtkIdType);
   double GetBytesPerFace() const;

@@ -354,7 +354,8 @@ def test_default_image_matches_baseline(tmp_path):
     assert os.path.exists(baseline), f"missing baseline {baseline}"
     out = tmp_path / "flange.png"
     r = subprocess.run([sys.executable, "-m", "facelinked", "render", "--size", "160", "160",
-                        "--out", str(out)], capture_output=True, text=True, timeout=300)
+                        "--out", str(out), "--backend", "cpu"],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     images = []
     for path in (baseline, str(out)):

@@ -1,0 +1,328 @@
+"""vtkFaceLinkedVolumeMapper on the GPU (Mesa llvmpipe here and in CI, EGL,
+no X server): each scene against the double-precision CPU reference with
+asserted error bounds, and against a regression baseline (vtkTesting, real
+PNGs under Testing/Data/Baseline; a missing baseline fails). The module
+exits with code 125 (ctest's skip) when no EGL OpenGL context exists.
+
+FACELINKED_GENERATE_BASELINES=1 writes the baselines instead of comparing."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+from vtkmodules.vtkCommonCore import vtkFloatArray, vtkPoints
+from vtkmodules.vtkCommonDataModel import VTK_WEDGE, vtkPiecewiseFunction, vtkUnstructuredGrid
+from vtkmodules.vtkFiltersSources import vtkCubeSource
+from vtkmodules.vtkRenderingCore import (
+    vtkActor,
+    vtkPolyDataMapper,
+    vtkRenderer,
+    vtkVolume,
+)
+from vtkmodules.vtkTestingRendering import vtkTesting
+from vtkmodules.util.numpy_support import numpy_to_vtk
+
+import facelinked
+import facelinked_meshes as M
+from facelinked import scene
+from fltest import build
+
+_probe = facelinked.vtkFaceLinkedEGLRenderWindow()
+if not _probe.InitializeEGL():
+    pytest.exit("no EGL OpenGL context: " + _probe.GetEGLError(), returncode=125)
+del _probe
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BASELINES = os.path.join(HERE, "..", "Data", "Baseline")
+W, H = 160, 120
+
+
+def figure3_cells():
+    """The paper's figure 3 cells A, B, C as three triangular prisms around
+    the z axis (cell order B, C, A), with point and cell scalars."""
+    xy = [(0, 0), (0, 1), (-0.866, -0.5), (0.866, -0.5)]
+    pts = vtkPoints()
+    for z in (0.0, 1.0):
+        for x, y in xy:
+            pts.InsertNextPoint(x, y, z)
+    g = vtkUnstructuredGrid()
+    g.SetPoints(pts)
+    for a, b, c in ((0, 1, 3), (0, 2, 3), (0, 1, 2)):
+        g.InsertNextCell(VTK_WEDGE, 6, [a, b, c, a + 4, b + 4, c + 4])
+    p = np.array([pts.GetPoint(i) for i in range(8)])
+    ps = numpy_to_vtk((p[:, 0] + p[:, 1] + 0.5 * p[:, 2] + 1.0) / 3.0, deep=True)
+    ps.SetName("pscalar")
+    g.GetPointData().SetScalars(ps)
+    cs = numpy_to_vtk(np.array([0.2, 0.5, 0.8]), deep=True)
+    cs.SetName("cscalar")
+    g.GetCellData().SetScalars(cs)
+    return g
+
+
+def camera(ren, position, focal, up=(0, 0, 1), parallel=False, scale=1.0, clip=None, angle=30.0):
+    cam = ren.GetActiveCamera()
+    cam.SetPosition(*position)
+    cam.SetFocalPoint(*focal)
+    cam.SetViewUp(*up)
+    cam.SetParallelProjection(parallel)
+    cam.SetParallelScale(scale)
+    cam.SetViewAngle(angle)
+    if clip:
+        cam.SetClippingRange(*clip)
+    return ren
+
+
+def default_scene(grid, array, assoc, azimuth=30.0, elevation=30.0, parallel=False, unit=20.0):
+    out = build(grid)[0].GetOutput()
+    lo, hi = scene.array_range(out, array, assoc)
+    prop = scene.default_property(lo, hi, scene.diagonal(out) / unit)
+    ren = scene.default_renderer(out, azimuth, elevation, parallel)
+    return out, prop, ren
+
+
+def scene_figure3():
+    return default_scene(figure3_cells(), "pscalar", "point") + ("pscalar", "point")
+
+
+def scene_hex_point():
+    return default_scene(M.hex_block(6, 6, 6), "pscalar", "point") + ("pscalar", "point")
+
+
+def scene_voronoi_cell():
+    return default_scene(M.voronoi_box(150, seed=5), "cscalar", "cell") + ("cscalar", "cell")
+
+
+def scene_torus():
+    return default_scene(M.torus_mesh(), "pscalar", "point", elevation=50.0) + ("pscalar", "point")
+
+
+def scene_flange():
+    return default_scene(scene.read_mesh(facelinked.DEFAULT_DATASET), "T", "point") + ("T", "point")
+
+
+def scene_parallel():
+    return default_scene(M.voronoi_box(100, seed=3), "pscalar", "point", parallel=True) + ("pscalar", "point")
+
+
+def scene_camera_inside():
+    out, prop, ren = default_scene(M.hex_block(6, 6, 6), "pscalar", "point", unit=6.0)
+    camera(ren, (2.0, 2.5, 3.0), (6.0, 3.5, 3.5), clip=(0.05, 50.0), angle=70.0)
+    return out, prop, ren, "pscalar", "point"
+
+
+SCENES = {
+    "figure3": scene_figure3,
+    "hex_point": scene_hex_point,
+    "voronoi_cell": scene_voronoi_cell,
+    "torus_nonconvex": scene_torus,
+    "flange_nonconvex_cells": scene_flange,
+    "parallel": scene_parallel,
+    "camera_inside": scene_camera_inside,
+}
+
+
+def compare(gpu, cpu):
+    d = np.abs(gpu - cpu).max(axis=2)
+    return float(np.sqrt(((gpu - cpu) ** 2).mean())), float(np.percentile(d, 99.9)), float(d.max())
+
+
+def regression(win, name, tmp_path):
+    """vtkTesting against Testing/Data/Baseline/gpu_<name>.png."""
+    baseline = os.path.join(BASELINES, f"gpu_{name}.png")
+    if os.environ.get("FACELINKED_GENERATE_BASELINES"):
+        from vtkmodules.vtkIOImage import vtkPNGWriter
+        from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+        grab = vtkWindowToImageFilter()
+        grab.SetInput(win)
+        grab.ReadFrontBufferOff()
+        writer = vtkPNGWriter()
+        writer.SetFileName(baseline)
+        writer.SetInputConnection(grab.GetOutputPort())
+        writer.Write()
+        return
+    assert os.path.exists(baseline), f"missing baseline {baseline}"
+    t = vtkTesting()
+    for arg in ("-V", baseline, "-T", str(tmp_path)):
+        t.AddArgument(arg)
+    t.SetRenderWindow(win)
+    assert t.RegressionTest(0.15) == vtkTesting.PASSED, f"{name} differs from its baseline"
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_scene_matches_cpu_reference_and_baseline(name, tmp_path):
+    out, prop, ren, array, assoc = SCENES[name]()
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, W, H, array, assoc)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    image, ref = scene.reference_image(out, ren, prop, W, H, array, assoc)
+    assert ref.GetNumberOfIncompleteRays() == 0
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    rmse, p999, worst = compare(gpu, cpu)
+    print(f"{name}: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}, "
+          f"{mapper.GetBytesPerFace():.1f} GPU bytes/face")
+    # 8-bit output alone gives RMSE ~0.0012; float32 and the tabulated
+    # transfer function add a little; a few pixels may take another path.
+    assert rmse < 0.006
+    assert p999 < 0.08
+    assert (np.abs(gpu - scene.composite_over(np.zeros((H, W, 4)), ren.GetBackground())).max(axis=2)
+            > 0.05).sum() > 0.05 * W * H  # the volume is in the picture
+    regression(win, name, tmp_path)
+
+
+def test_opaque_geometry_stops_rays(tmp_path):
+    """A box intersecting the volume: rays end at its depth. The reference
+    gets the same depth buffer, and is composited over the opaque image."""
+    out, prop, ren = default_scene(M.voronoi_box(120, seed=7), "pscalar", "point", unit=8.0)
+    cube = vtkCubeSource()
+    cube.SetCenter(0.5, 0.5, 0.5)
+    cube.SetXLength(0.5)
+    cube.SetYLength(1.4)
+    cube.SetZLength(0.4)
+    cm = vtkPolyDataMapper()
+    cm.SetInputConnection(cube.GetOutputPort())
+    actor = vtkActor()
+    actor.SetMapper(cm)
+    actor.GetProperty().SetColor(0.9, 0.8, 0.1)
+    actor.GetProperty().LightingOff()
+    ren.ResetCameraClippingRange(-1, 2, -1, 2, -1, 2)
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, W, H, "pscalar", "point", extra_props=[actor])
+    depth = vtkFloatArray()
+    win.GetZbufferData(0, 0, W - 1, H - 1, depth)
+    # The opaque image alone.
+    ren.RemoveAllViewProps()
+    ren.AddActor(actor)
+    win.Render()
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.SetInputBufferTypeToRGB()
+    grab.Update()
+    opaque = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3) / 255.0
+    image, ref = scene.reference_image(out, ren, prop, W, H, "pscalar", "point", opaque_depth=depth)
+    rgba = scene.rgba_to_numpy(image)
+    cpu = rgba[..., :3] + (1.0 - rgba[..., 3:4]) * opaque
+    rmse, p999, worst = compare(gpu, cpu)
+    print(f"opaque: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}")
+    assert rmse < 0.006 and p999 < 0.08
+    # Without the depth the volume behind the box would show: make sure the
+    # test can tell.
+    image2, _ = scene.reference_image(out, ren, prop, W, H, "pscalar", "point")
+    rgba2 = scene.rgba_to_numpy(image2)
+    wrong = rgba2[..., :3] + (1.0 - rgba2[..., 3:4]) * opaque
+    assert compare(gpu, wrong)[0] > 2 * rmse
+    ren.RemoveAllViewProps()
+    vol = vtkVolume()
+    vol.SetMapper(mapper)
+    vol.SetProperty(prop)
+    ren.AddVolume(vol)
+    ren.AddActor(actor)
+    win.Render()
+    regression(win, "opaque_box", tmp_path)
+
+
+def test_state_changes_upload_no_geometry():
+    out, prop, ren = default_scene(M.voronoi_box(60, seed=1), "pscalar", "point")
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, 64, 48, "pscalar", "point")
+    assert mapper.GetNumberOfGeometryUploads() == 1
+    prop.GetScalarOpacity().AddPoint(0.5, 0.9)       # transfer function
+    win.Render()
+    ren.GetActiveCamera().Azimuth(40)                  # camera
+    win.Render()
+    win.SetSize(96, 80)                                # window size
+    win.Render()
+    assert mapper.GetNumberOfGeometryUploads() == 1
+    assert not mapper.GetLastError()
+    out.GetPoints().Modified()                         # the input changes
+    win.Render()
+    assert mapper.GetNumberOfGeometryUploads() == 2
+
+
+def test_volume_matrix_and_two_volumes():
+    """Two volumes of one grid side by side, one rotated by its user matrix:
+    each matches the reference rendered with its own matrix."""
+    from vtkmodules.vtkCommonMath import vtkMatrix4x4
+    from vtkmodules.vtkCommonTransforms import vtkTransform
+    out, prop, _ = default_scene(M.voronoi_box(80, seed=4), "pscalar", "point", unit=6.0)
+    ren = camera(vtkRenderer(), (1.5, -6.0, 2.0), (1.5, 0.5, 0.5), clip=(0.1, 50.0))
+    left, right = vtkVolume(), vtkVolume()
+    left.SetProperty(prop)
+    right.SetProperty(prop)
+    t = vtkTransform()
+    t.Translate(2.5, 0.0, 0.0)
+    t.RotateZ(30.0)
+    right.SetUserMatrix(t.GetMatrix())
+    gpu_left_only, _, _ = scene.gpu_image(out, camera(vtkRenderer(), (1.5, -6.0, 2.0), (1.5, 0.5, 0.5),
+                                                      clip=(0.1, 50.0)), prop, W, H, "pscalar", "point")
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, W, H, "pscalar", "point", volume=left)
+    m2 = facelinked.vtkFaceLinkedVolumeMapper()
+    m2.SetInputData(out)
+    m2.SetScalarModeToUsePointFieldData()
+    m2.SelectScalarArray("pscalar")
+    right.SetMapper(m2)
+    ren.AddVolume(right)
+    win.Render()
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.SetInputBufferTypeToRGB()
+    grab.Update()
+    both = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3) / 255.0
+    a, _ = scene.reference_image(out, ren, prop, W, H, "pscalar", "point", volume=left)
+    b, _ = scene.reference_image(out, ren, prop, W, H, "pscalar", "point", volume=right)
+    ra, rb = scene.rgba_to_numpy(a), scene.rgba_to_numpy(b)
+    assert (ra[..., 3] * rb[..., 3]).max() < 1e-6  # they do not overlap on screen
+    cpu = scene.composite_over(ra + rb, ren.GetBackground())
+    rmse, p999, _ = compare(both, cpu)
+    print(f"two volumes: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}")
+    assert rmse < 0.006 and p999 < 0.08
+    assert rb[..., 3].max() > 0.2 and ra[..., 3].max() > 0.2
+
+
+def test_errors_are_reported_not_fatal():
+    from vtkmodules.vtkCommonCore import vtkCommand
+    out, prop, ren = default_scene(M.hex_block(2, 2, 2), "pscalar", "point")
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    win.SetSize(32, 32)
+    win.AddRenderer(ren)
+    mapper = facelinked.vtkFaceLinkedVolumeMapper()
+    errors = []
+    mapper.AddObserver(vtkCommand.ErrorEvent, lambda o, e: errors.append(e))
+    vol = vtkVolume()
+    vol.SetMapper(mapper)
+    vol.SetProperty(prop)
+    ren.AddVolume(vol)
+    mapper.SetInputData(vtkUnstructuredGrid())           # empty input
+    win.Render()
+    assert errors and "vtkUnstructuredGrid with cells" in mapper.GetLastError()
+    mapper.SetInputData(M.two_cubes_nonmanifold())       # cannot build
+    win.Render()
+    assert "cannot build" in mapper.GetLastError()
+    mapper.SetInputData(out)
+    mapper.SetScalarModeToUsePointFieldData()
+    mapper.SelectScalarArray("no such array")            # no scalars
+    win.Render()
+    assert "no scalars" in mapper.GetLastError()
+    mapper.SelectScalarArray("pscalar")
+    win.Render()
+    assert not mapper.GetLastError()
+
+
+def test_gpu_memory_per_face():
+    out, prop, ren = default_scene(M.voronoi_box(100, seed=2), "cscalar", "cell")
+    _, cell_mapper, win1 = scene.gpu_image(out, ren, prop, 32, 32, "cscalar", "cell")
+    out2, prop2, ren2 = default_scene(M.voronoi_box(100, seed=2), "pscalar", "point")
+    _, point_mapper, win2 = scene.gpu_image(out2, ren2, prop2, 32, 32, "pscalar", "point")
+    faces = build(M.voronoi_box(100, seed=2))[0].GetNumberOfFaces()
+    for m in (cell_mapper, point_mapper):
+        assert m.GetBytesPerFace() >= 32  # the per-face records at least
+        table = 16 * m.GetTransferFunctionSize()
+        assert abs(m.GetBytesPerFace() * faces + table - m.GetGPUMemoryBytes()) < 1e-6
+    # Cell scalars add 8 bytes per face; point scalars ride in the points.
+    # (an unused buffer still holds one texel: hence the tolerance)
+    assert abs(cell_mapper.GetBytesPerFace() - point_mapper.GetBytesPerFace() - 8.0) < 0.05
+    win1.Finalize()
+    assert cell_mapper.GetGPUMemoryBytes() == 0  # released with the context
