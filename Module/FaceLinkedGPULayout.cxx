@@ -3,6 +3,12 @@
 
 #include "FaceLinkedTraversal.h"
 
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
 namespace facelinked
 {
 
@@ -13,38 +19,105 @@ std::size_t GPUStructure::Bytes() const
     BVHNodes.size() * sizeof(GPUBVHNode) + BVHFaces.size() * sizeof(std::uint32_t);
 }
 
-bool PackForGPU(const FaceLinkedTracer& tracer, GPUStructure& out)
+namespace
+{
+
+// Faces whose polygon a walk with cell scalars may need: boundary faces
+// (entry tests), faces of non-convex cells, and faces coplanar with another
+// face of one of their cells (hanging-node ties). Other faces carry no
+// vertices on the GPU.
+std::vector<char> FacesNeedingPolygons(const FaceLinkedStructure& s, double diag)
+{
+  const std::size_t nf = s.NumberOfFaces();
+  std::vector<char> need(nf, 0);
+  std::unordered_map<std::int64_t, std::vector<FaceId>> facesOf;
+  for (FaceId f = 0; f < nf; ++f)
+  {
+    need[f] = s.IsBoundary(f) || (s.Flags[f] & (FrontCellNonConvex | BackCellNonConvex)) != 0;
+    facesOf[s.FrontCell[f]].push_back(f);
+    if (!s.IsBoundary(f))
+    {
+      facesOf[s.BackCell[f]].push_back(f);
+    }
+  }
+  for (const auto& [cell, faces] : facesOf)
+  {
+    for (std::size_t i = 0; i < faces.size(); ++i)
+    {
+      for (std::size_t j = i + 1; j < faces.size(); ++j)
+      {
+        const glm::dvec4& a = s.Planes[faces[i]];
+        const glm::dvec4& b = s.Planes[faces[j]];
+        const double c = glm::dot(glm::dvec3(a), glm::dvec3(b));
+        if (std::abs(c) > 1.0 - 1e-6 && std::abs(a.w - (c > 0 ? b.w : -b.w)) < 1e-6 * diag)
+        {
+          need[faces[i]] = need[faces[j]] = 1;
+        }
+      }
+    }
+  }
+  return need;
+}
+
+} // namespace
+
+bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out)
 {
   const FaceLinkedStructure& s = tracer.Structure();
   const std::size_t nf = s.NumberOfFaces();
   out = GPUStructure();
   out.Planes.resize(nf);
   out.Topology.resize(nf + 1);
+  const std::vector<char> need =
+    allPolygons ? std::vector<char>(nf, 1) : FacesNeedingPolygons(s, tracer.Diagonal());
+  // Points: all of them (point scalars index them), or only those of the
+  // faces that keep their polygons, renumbered.
+  std::unordered_map<std::int64_t, std::uint32_t> compact;
+  auto pointIndex = [&](std::int64_t id) -> std::uint32_t
+  {
+    if (allPolygons)
+    {
+      return static_cast<std::uint32_t>(id);
+    }
+    auto [it, inserted] = compact.try_emplace(id, static_cast<std::uint32_t>(out.Points.size()));
+    if (inserted)
+    {
+      const glm::dvec3 p = tracer.LocalPoint(id);
+      out.Points.push_back(
+        { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f });
+    }
+    return it->second;
+  };
+  if (allPolygons)
+  {
+    std::int64_t numPoints = 0;
+    for (std::int64_t id : s.VertexIds)
+    {
+      numPoints = std::max(numPoints, id + 1);
+    }
+    out.Points.resize(static_cast<std::size_t>(numPoints));
+    for (std::int64_t i = 0; i < numPoints; ++i)
+    {
+      const glm::dvec3 p = tracer.LocalPoint(i);
+      out.Points[i] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f };
+    }
+  }
   for (std::size_t f = 0; f < nf; ++f)
   {
     const glm::dvec4& p = s.Planes[f];
     out.Planes[f] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z),
       static_cast<float>(p.w) };
     out.Topology[f] = { s.FrontLink[f], s.BackLink[f], s.Flags[f],
-      static_cast<std::uint32_t>(s.VertexOffsets[f]) };
+      static_cast<std::uint32_t>(out.VertexIds.size()) };
+    if (need[f])
+    {
+      for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
+      {
+        out.VertexIds.push_back(pointIndex(s.VertexIds[k]));
+      }
+    }
   }
-  out.Topology[nf] = { NoFace, NoFace, 0u, static_cast<std::uint32_t>(s.VertexIds.size()) };
-  out.VertexIds.reserve(s.VertexIds.size());
-  for (std::int64_t id : s.VertexIds)
-  {
-    out.VertexIds.push_back(static_cast<std::uint32_t>(id));
-  }
-  std::int64_t numPoints = 0;
-  for (std::int64_t id : s.VertexIds)
-  {
-    numPoints = std::max(numPoints, id + 1);
-  }
-  out.Points.resize(static_cast<std::size_t>(numPoints));
-  for (std::int64_t i = 0; i < numPoints; ++i)
-  {
-    const glm::dvec3 p = tracer.LocalPoint(i);
-    out.Points[i] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f };
-  }
+  out.Topology[nf] = { NoFace, NoFace, 0u, static_cast<std::uint32_t>(out.VertexIds.size()) };
   std::vector<double> nodes;
   std::vector<FaceId> faces;
   tracer.BVHArrays(nodes, faces);

@@ -12,7 +12,8 @@
 //                  first of f+1): the record array has one sentinel record
 //                  at index F holding the end offset.
 // Per vertex reference (4 bytes) and per point (16 bytes), for the polygon
-// tests (ties, non-convex cells, boundary entry) and point scalars:
+// tests (ties, non-convex cells, boundary entry) and point scalars; with cell
+// scalars only for the faces that need a polygon test (PackForGPU):
 //   uVertexIds     R32UI     point id
 //   uPoints        RGBA32F   (x, y, z, point scalar or 0)
 // Per face, only for cell scalars (8 bytes):
@@ -82,9 +83,14 @@ struct GPUStructure
 
 class FaceLinkedTracer;
 
-/// Packs the structure (and the tracer's boundary BVH) for the GPU. Returns
-/// false when an index would not fit the float-encoded BVH (2^24 nodes).
-bool PackForGPU(const FaceLinkedTracer& tracer, GPUStructure& out);
+/// Packs the structure (and the tracer's boundary BVH) for the GPU.
+/// allPolygons: every face keeps its vertices (point scalars: mean value
+/// coordinates on every face). Otherwise (cell scalars) only the faces that
+/// may need a polygon test keep them: boundary faces, faces of non-convex
+/// cells, faces coplanar with another face of their cell; the others get an
+/// empty vertex range, and only the points those faces use are uploaded.
+/// Returns false when an index would not fit the float-encoded BVH (2^24).
+bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out);
 
 } // namespace facelinked
 

@@ -49,11 +49,15 @@ struct GPUBuffer
 
   template <typename T>
   bool Upload(vtkOpenGLRenderWindow* rw, const std::vector<T>& data, int comps, int vtkType,
-    unsigned int internalFormat, std::string& error, const char* what)
+    unsigned int internalFormat, std::string& error, const char* what, int limit)
   {
     const std::size_t texels = data.empty() ? 1 : data.size() * sizeof(T) / (comps * 4);
     GLint maxTexels = 0;
     glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxTexels);
+    if (limit > 0 && limit < maxTexels)
+    {
+      maxTexels = limit;
+    }
     if (texels > static_cast<std::size_t>(maxTexels))
     {
       error = std::string("the grid needs ") + std::to_string(texels) + " texels of " + what +
@@ -121,6 +125,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkDataArray* ScalarsFor = nullptr;
   vtkMTimeType ScalarsTime = 0;
   bool PointScalars = true;
+  bool PackedForPoints = true;
   GPUBuffer PointBuffer, CellValues;
   // Transfer function table.
   vtkMTimeType TransferTime = 0;
@@ -204,10 +209,24 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   in.Window = rw;
 
-  // 1. The structure and its GPU copy: only when the input changed.
-  if (in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.GeometryOnGPU)
+  // The active scalars decide what the geometry carries (see PackForGPU).
+  int cellFlag = 0;
+  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode,
+    this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
   {
-    if (in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.Tracer)
+    fail("the input has no scalars for the chosen scalar mode and array");
+    return;
+  }
+  const bool pointScalars = cellFlag == 0;
+
+  // 1. The structure and its GPU copy: only when the input or the scalars'
+  // association changed.
+  if (in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.GeometryOnGPU ||
+    in.PackedForPoints != pointScalars)
+  {
+    const bool newInput = in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.Tracer;
+    if (newInput)
     {
       std::string why, warnings;
       in.Tracer.reset();
@@ -222,19 +241,20 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       }
       in.Tracer = std::make_unique<facelinked::FaceLinkedTracer>(
         in.Structure, in.Points.data(), static_cast<std::int64_t>(in.Points.size() / 3));
-      if (!facelinked::PackForGPU(*in.Tracer, in.Packed))
-      {
-        fail("the boundary has more faces than the GPU BVH can address (2^24)");
-        return;
-      }
     }
+    if (!facelinked::PackForGPU(*in.Tracer, pointScalars, in.Packed))
+    {
+      fail("the boundary has more faces than the GPU BVH can address (2^24)");
+      return;
+    }
+    in.PackedForPoints = pointScalars;
     std::string err;
     const bool ok =
-      in.Planes.Upload(rw, in.Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, err, "face planes") &&
-      in.Topology.Upload(rw, in.Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, err, "face links") &&
-      in.VertexIds.Upload(rw, in.Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "vertex ids") &&
-      in.BVHNodes.Upload(rw, in.Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, err, "BVH nodes") &&
-      in.BVHFaces.Upload(rw, in.Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "BVH faces");
+      in.Planes.Upload(rw, in.Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, err, "face planes", this->MaximumTextureBufferTexels) &&
+      in.Topology.Upload(rw, in.Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, err, "face links", this->MaximumTextureBufferTexels) &&
+      in.VertexIds.Upload(rw, in.Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "vertex ids", this->MaximumTextureBufferTexels) &&
+      in.BVHNodes.Upload(rw, in.Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, err, "BVH nodes", this->MaximumTextureBufferTexels) &&
+      in.BVHFaces.Upload(rw, in.Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "BVH faces", this->MaximumTextureBufferTexels);
     if (!ok)
     {
       fail(err);
@@ -249,15 +269,6 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   // 2. The active scalars: point values in the point buffer, or per-face
   // front/back cell values. Only the buffer the association needs exists.
-  int cellFlag = 0;
-  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode,
-    this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
-  if (!scalars)
-  {
-    fail("the input has no scalars for the chosen scalar mode and array");
-    return;
-  }
-  const bool pointScalars = cellFlag == 0;
   if (in.ScalarsFor != scalars || in.ScalarsTime < scalars->GetMTime() ||
     in.PointScalars != pointScalars)
   {
@@ -277,7 +288,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       }
     }
     std::string err;
-    if (!in.PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, err, "points"))
+    if (!in.PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, err, "points", this->MaximumTextureBufferTexels))
     {
       fail(err);
       return;
@@ -295,7 +306,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
           : static_cast<float>(scalars->GetComponent(s.BackCell[f], 0));
       }
     }
-    if (!in.CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, err, "cell values"))
+    if (!in.CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, err, "cell values", this->MaximumTextureBufferTexels))
     {
       fail(err);
       return;

@@ -74,6 +74,16 @@ public:
 
   ///@{
   /**
+   * Texels allowed per texture buffer: 0 (default) means the OpenGL limit
+   * GL_MAX_TEXTURE_BUFFER_SIZE; a smaller value simulates a smaller GPU.
+   * A grid that does not fit is refused with an error saying what to do.
+   */
+  vtkSetClampMacro(MaximumTextureBufferTexels, int, 0, VTK_INT_MAX);
+  vtkGetMacro(MaximumTextureBufferTexels, int);
+  ///@}
+
+  ///@{
+  /**
    * Entries of the transfer-function table (default 1024).
    */
   vtkSetClampMacro(TransferFunctionSize, int, 2, 65536);
@@ -118,6 +128,7 @@ protected:
   double SampleDistance = 0.0;
   int TransferFunctionSize = 1024;
   int MaximumNumberOfCrossings = 16384;
+  int MaximumTextureBufferTexels = 0;
   vtkIdType GPUMemoryBytes = 0;
   int NumberOfGeometryUploads = 0;
   bool CountIncompleteRays = true;

@@ -77,6 +77,11 @@ float DistanceOutsidePolygon(vec3 x, uint f, out float size)
 {
   uvec4 t = Topology(f);
   uint first = t.w, end = Topology(f + 1u).w;
+  size = 0.0;
+  if (first == end)
+  {
+    return 0.0; // a face uploaded without its polygon: never tie-critical
+  }
   vec3 n = texelFetch(uFacePlanes, int(f)).xyz;
   vec3 U, V;
   PlaneFrame(n, U, V);
@@ -84,7 +89,6 @@ float DistanceOutsidePolygon(vec3 x, uint f, out float size)
   bool inside = false;
   float best = Infinity;
   vec3 p0 = FacePoint(first);
-  size = 0.0;
   vec3 prev3 = FacePoint(end - 1u);
   vec2 b = vec2(dot(prev3, U), dot(prev3, V));
   for (uint k = first; k < end; ++k)

@@ -111,7 +111,38 @@ def scene_camera_inside():
     return out, prop, ren, "pscalar", "point"
 
 
+def scene_hanging_nodes():
+    # Cell data: the coplanar faces of the coarse cells keep their polygons.
+    out, prop, ren = default_scene(M.hanging_node_mesh(), "cscalar", "cell", unit=5.0)
+    return out, prop, ren, "cscalar", "cell"
+
+
+def scene_offset_1e6():
+    grid = M.transformed(M.voronoi_box(100, seed=6), offset=(1e6, -1e6, 1e6))
+    return default_scene(grid, "pscalar", "point") + ("pscalar", "point")
+
+
+def scene_perturbed_hexes():
+    return default_scene(M.perturbed_hex_block(6, 0.25, seed=2), "pscalar", "point") + ("pscalar", "point")
+
+
+def scene_lattice_rays():
+    """Pixel rays exactly along the lattice lines of a hex block (through
+    its edges and vertices) and through its faces: a parallel view down z
+    whose pixel centres sit on the lattice every 8 pixels."""
+    out, prop, ren = default_scene(M.hex_block(4, 4, 4), "cscalar", "cell", unit=4.0)
+    delta = 1.0 / 8.0  # pixel spacing in world units
+    scale = delta * H / 2.0
+    camera(ren, (2.0 + delta / 2, 2.0 + delta / 2, 20.0), (2.0 + delta / 2, 2.0 + delta / 2, 2.0),
+           up=(0, 1, 0), parallel=True, scale=scale, clip=(1.0, 40.0))
+    return out, prop, ren, "cscalar", "cell"
+
+
 SCENES = {
+    "hanging_nodes_cell": scene_hanging_nodes,
+    "offset_1e6": scene_offset_1e6,
+    "perturbed_hexes": scene_perturbed_hexes,
+    "lattice_rays": scene_lattice_rays,
     "figure3": scene_figure3,
     "hex_point": scene_hex_point,
     "voronoi_cell": scene_voronoi_cell,
@@ -309,6 +340,11 @@ def test_errors_are_reported_not_fatal():
     mapper.SelectScalarArray("pscalar")
     win.Render()
     assert not mapper.GetLastError()
+    mapper.SetMaximumTextureBufferTexels(10)             # a "GPU" too small
+    out.GetPoints().Modified()
+    win.Render()
+    assert "GL_MAX_TEXTURE_BUFFER_SIZE" in mapper.GetLastError()
+    assert "split the grid" in mapper.GetLastError()
 
 
 def test_gpu_memory_per_face():
@@ -321,8 +357,8 @@ def test_gpu_memory_per_face():
         assert m.GetBytesPerFace() >= 32  # the per-face records at least
         table = 16 * m.GetTransferFunctionSize()
         assert abs(m.GetBytesPerFace() * faces + table - m.GetGPUMemoryBytes()) < 1e-6
-    # Cell scalars add 8 bytes per face; point scalars ride in the points.
-    # (an unused buffer still holds one texel: hence the tolerance)
-    assert abs(cell_mapper.GetBytesPerFace() - point_mapper.GetBytesPerFace() - 8.0) < 0.05
+    # Cell scalars add 8 bytes per face but drop the polygons of the faces
+    # that never need a polygon test (interior faces of convex cells).
+    assert cell_mapper.GetBytesPerFace() < point_mapper.GetBytesPerFace() - 8.0
     win1.Finalize()
     assert cell_mapper.GetGPUMemoryBytes() == 0  # released with the context
