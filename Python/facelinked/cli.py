@@ -96,7 +96,7 @@ def cmd_render(args):
     print(f"mesh          {path}")
     print(f"cells         {stats['cells']} ({stats['faces']} faces, {stats['boundary_faces']} on the boundary)")
     print(f"faces/cell    {stats['faces_per_cell_min']} / {stats['faces_per_cell_avg']} / {stats['faces_per_cell_max']} (min/avg/max)")
-    print(f"bytes/face    {stats['bytes_per_face']}")
+    print(f"bytes/face    {stats['bytes_per_face']} (CPU structure)")
     print(f"build         {stats['build_seconds']} s")
     print(f"array         {name} ({assoc} data, range {lo:g} .. {hi:g})")
     print(f"backend       {backend}")
