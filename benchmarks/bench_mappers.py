@@ -36,30 +36,19 @@ import facelinked_meshes as M  # noqa: E402
 from facelinked import scene  # noqa: E402
 from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction  # noqa: E402
 from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter  # noqa: E402
-from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter  # noqa: E402
+from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty  # noqa: E402
 from vtkmodules.vtkRenderingVolume import (  # noqa: E402
     vtkProjectedTetrahedraMapper,
     vtkUnstructuredGridVolumeRayCastMapper,
     vtkUnstructuredGridVolumeZSweepMapper,
 )
 import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: E402,F401  (projected tetrahedra)
-from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
 
 
 def datasets():
     yield "flange (OpenFOAM polyDualMesh)", scene.read_mesh(facelinked.DEFAULT_DATASET), "T"
     yield "Voronoi box, 500 polyhedra", M.voronoi_box(500, seed=0), "pscalar"
     yield "spx.vtk (tets)", scene.read_mesh(os.path.join(M.PUBLIC_DATA_DIR, "spx.vtk")), None
-
-
-def grab(win):
-    g = vtkWindowToImageFilter()
-    g.SetInput(win)
-    g.ReadFrontBufferOff()
-    g.SetInputBufferTypeToRGB()
-    g.Update()
-    w, h, _ = g.GetOutput().GetDimensions()
-    return vtk_to_numpy(g.GetOutput().GetPointData().GetScalars()).reshape(h, w, 3) / 255.0
 
 
 def time_mapper(mapper, grid, prop, ren, size, frames):
@@ -79,7 +68,7 @@ def time_mapper(mapper, grid, prop, ren, size, frames):
         win.Render()
         win.WaitForCompletion()
         times.append(time.perf_counter() - t0)
-    img = grab(win)
+    img = scene.grab_rgb(win)
     memory = (mapper.GetGPUMemoryBytes(), mapper.GetBytesPerFace()) \
         if hasattr(mapper, "GetGPUMemoryBytes") else None
     ren.RemoveAllViewProps()

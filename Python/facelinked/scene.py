@@ -187,8 +187,6 @@ def gpu_image(grid, renderer, prop, width, height, array=None, association="poin
     server). Returns (RGB float array (h, w, 3) composited over the
     renderer's background, mapper, window). Raises RuntimeError when no
     EGL context can be made or the mapper reports an error."""
-    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
-    from vtkmodules.util.numpy_support import vtk_to_numpy
     from . import vtkFaceLinkedEGLRenderWindow, vtkFaceLinkedVolumeMapper
 
     win = window or vtkFaceLinkedEGLRenderWindow()
@@ -213,14 +211,22 @@ def gpu_image(grid, renderer, prop, width, height, array=None, association="poin
     win.Render()
     if mapper.GetLastError():
         raise RuntimeError("GPU rendering failed: " + mapper.GetLastError())
+    return grab_rgb(win), mapper, win
+
+
+def grab_rgb(window):
+    """The window's image (its render framebuffer) as an (h, w, 3) float
+    array in [0, 1], row 0 at the bottom."""
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
     grab = vtkWindowToImageFilter()
-    grab.SetInput(win)
+    grab.SetInput(window)
     grab.ReadFrontBufferOff()
     grab.SetInputBufferTypeToRGB()
     grab.Update()
     w, h, _ = grab.GetOutput().GetDimensions()
-    rgb = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(h, w, 3) / 255.0
-    return rgb, mapper, win
+    return vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(h, w, 3) / 255.0
 
 
 def rgba_to_numpy(image):

@@ -14,3 +14,15 @@ foreach (file IN LISTS facelinked_pytest_files)
     TIMEOUT 1800
     SKIP_RETURN_CODE 125)
 endforeach ()
+
+# The mapper in an ordinary X window too (GLX on Xvfb), not only on EGL.
+find_program(FACELINKED_XVFB_RUN xvfb-run)
+if (FACELINKED_XVFB_RUN)
+  add_test(NAME gl.xvfb_mapper
+    COMMAND "${FACELINKED_XVFB_RUN}" -a -s "-screen 0 1024x768x24"
+      "${FACELINKED_SYSTEM_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/xvfb_mapper_check.py"
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(gl.xvfb_mapper PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data/public"
+    TIMEOUT 600)
+endif ()

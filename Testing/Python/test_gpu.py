@@ -223,14 +223,7 @@ def test_opaque_geometry_stops_rays(tmp_path):
     ren.RemoveAllViewProps()
     ren.AddActor(actor)
     win.Render()
-    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.ReadFrontBufferOff()
-    grab.SetInputBufferTypeToRGB()
-    grab.Update()
-    opaque = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3) / 255.0
+    opaque = scene.grab_rgb(win)
     image, ref = scene.reference_image(out, ren, prop, W, H, "pscalar", "point", opaque_depth=depth)
     rgba = scene.rgba_to_numpy(image)
     cpu = rgba[..., :3] + (1.0 - rgba[..., 3:4]) * opaque
@@ -284,8 +277,6 @@ def test_volume_matrix_and_two_volumes():
     t.Translate(2.5, 0.0, 0.0)
     t.RotateZ(30.0)
     right.SetUserMatrix(t.GetMatrix())
-    gpu_left_only, _, _ = scene.gpu_image(out, camera(vtkRenderer(), (1.5, -6.0, 2.0), (1.5, 0.5, 0.5),
-                                                      clip=(0.1, 50.0)), prop, W, H, "pscalar", "point")
     gpu, mapper, win = scene.gpu_image(out, ren, prop, W, H, "pscalar", "point", volume=left)
     m2 = facelinked.vtkFaceLinkedVolumeMapper()
     m2.SetInputData(out)
@@ -294,14 +285,7 @@ def test_volume_matrix_and_two_volumes():
     right.SetMapper(m2)
     ren.AddVolume(right)
     win.Render()
-    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.ReadFrontBufferOff()
-    grab.SetInputBufferTypeToRGB()
-    grab.Update()
-    both = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3) / 255.0
+    both = scene.grab_rgb(win)
     a, _ = scene.reference_image(out, ren, prop, W, H, "pscalar", "point", volume=left)
     b, _ = scene.reference_image(out, ren, prop, W, H, "pscalar", "point", volume=right)
     ra, rb = scene.rgba_to_numpy(a), scene.rgba_to_numpy(b)
