@@ -249,12 +249,13 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     in.PackedForPoints = pointScalars;
     std::string err;
+    const int limit = this->MaximumTextureBufferTexels;
     const bool ok =
-      in.Planes.Upload(rw, in.Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, err, "face planes", this->MaximumTextureBufferTexels) &&
-      in.Topology.Upload(rw, in.Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, err, "face links", this->MaximumTextureBufferTexels) &&
-      in.VertexIds.Upload(rw, in.Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "vertex ids", this->MaximumTextureBufferTexels) &&
-      in.BVHNodes.Upload(rw, in.Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, err, "BVH nodes", this->MaximumTextureBufferTexels) &&
-      in.BVHFaces.Upload(rw, in.Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "BVH faces", this->MaximumTextureBufferTexels);
+      in.Planes.Upload(rw, in.Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, err, "face planes", limit) &&
+      in.Topology.Upload(rw, in.Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, err, "face links", limit) &&
+      in.VertexIds.Upload(rw, in.Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "vertex ids", limit) &&
+      in.BVHNodes.Upload(rw, in.Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, err, "BVH nodes", limit) &&
+      in.BVHFaces.Upload(rw, in.Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "BVH faces", limit);
     if (!ok)
     {
       fail(err);
@@ -288,7 +289,8 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       }
     }
     std::string err;
-    if (!in.PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, err, "points", this->MaximumTextureBufferTexels))
+    const int limit = this->MaximumTextureBufferTexels;
+    if (!in.PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, err, "points", limit))
     {
       fail(err);
       return;
@@ -306,7 +308,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
           : static_cast<float>(scalars->GetComponent(s.BackCell[f], 0));
       }
     }
-    if (!in.CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, err, "cell values", this->MaximumTextureBufferTexels))
+    if (!in.CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, err, "cell values", limit))
     {
       fail(err);
       return;
