@@ -45,7 +45,7 @@ int vtkFaceLinkedGrid::RequestData(
   const std::vector<double> points = fla::PointsAsDouble(input);
   facelinked::CellFaces cells;
   vtkIdType unsupported = 0;
-  fla::ExtractCellFaces(input, points, cells, unsupported);
+  fla::ExtractCellFaces(input, points, cells, unsupported, &this->NumberOfGhostCells);
   if (unsupported > 0)
   {
     vtkWarningMacro(<< unsupported

@@ -31,6 +31,8 @@
  * VTK_PYRAMID, VTK_PENTAGONAL_PRISM, VTK_HEXAGONAL_PRISM and VTK_POLYHEDRON.
  * Other cells (2D, quadratic, ...) are skipped with one warning that counts
  * them; so are 3D cells that are not closed or have NaN points (each named).
+ * Ghost cells (vtkGhostType DUPLICATECELL or HIDDENCELL) are left out: in a
+ * distributed grid another piece owns them.
  * Planes are oriented with the centroid of the cell that first names a face
  * (not with the input's vertex winding), so inconsistently wound polyhedra
  * work. Non-convex cells are counted and their faces flagged (Flags bits 2
@@ -65,6 +67,11 @@ public:
   vtkGetMacro(BuildSucceeded, bool);
   vtkGetMacro(NumberOfCells, vtkIdType);
   vtkGetMacro(NumberOfSkippedCells, vtkIdType);
+  /**
+   * Ghost cells left out (vtkGhostType DUPLICATECELL or HIDDENCELL): another
+   * piece of a distributed grid owns them.
+   */
+  vtkGetMacro(NumberOfGhostCells, vtkIdType);
   vtkGetMacro(NumberOfFaces, vtkIdType);
   vtkGetMacro(NumberOfBoundaryFaces, vtkIdType);
   vtkGetMacro(MinimumFacesPerCell, vtkIdType);
@@ -98,6 +105,7 @@ protected:
   bool BuildSucceeded = false;
   vtkIdType NumberOfCells = 0;
   vtkIdType NumberOfSkippedCells = 0;
+  vtkIdType NumberOfGhostCells = 0;
   vtkIdType NumberOfFaces = 0;
   vtkIdType NumberOfBoundaryFaces = 0;
   vtkIdType MinimumFacesPerCell = 0;

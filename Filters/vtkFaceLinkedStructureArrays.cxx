@@ -4,6 +4,7 @@
 #include "vtkCellArray.h"
 #include "vtkCellType.h"
 #include "vtkDataArray.h"
+#include "vtkDataSetAttributes.h"
 #include "vtkDoubleArray.h"
 #include "vtkFieldData.h"
 #include "vtkIdTypeArray.h"
@@ -155,16 +156,30 @@ std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid)
 }
 
 void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
-  facelinked::CellFaces& cells, vtkIdType& unsupported)
+  facelinked::CellFaces& cells, vtkIdType& unsupported, vtkIdType* ghosts)
 {
   cells.Clear();
   cells.Points = points.data();
   cells.NumberOfPoints = static_cast<std::int64_t>(points.size() / 3);
   unsupported = 0;
+  if (ghosts)
+  {
+    *ghosts = 0;
+  }
   const vtkIdType numCells = grid->GetNumberOfCells();
+  vtkUnsignedCharArray* ghost = grid->GetCellGhostArray();
+  const unsigned char notOurs = vtkDataSetAttributes::DUPLICATECELL | vtkDataSetAttributes::HIDDENCELL;
   std::vector<std::int64_t> ids;
   for (vtkIdType c = 0; c < numCells; ++c)
   {
+    if (ghost && (ghost->GetValue(c) & notOurs))
+    {
+      if (ghosts)
+      {
+        ++*ghosts;
+      }
+      continue;
+    }
     const int type = grid->GetCellType(c);
     vtkIdType npts;
     const vtkIdType* pts;

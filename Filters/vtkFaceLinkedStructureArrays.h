@@ -37,9 +37,11 @@ extern const int NumberOfStatistics;
 std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid);
 
 /// Face lists of the grid's supported 3D cells. Counts the unsupported
-/// cells it skipped.
+/// cells it skipped, and the ghost cells (vtkGhostType DUPLICATECELL or
+/// HIDDENCELL: another piece owns them, so drawing them would count them
+/// twice) it left out.
 void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
-  facelinked::CellFaces& cells, vtkIdType& unsupported);
+  facelinked::CellFaces& cells, vtkIdType& unsupported, vtkIdType* ghosts = nullptr);
 
 /// A hash of the grid's points and cells (3 numbers: points, cells, hash).
 void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3]);

@@ -309,3 +309,22 @@ def test_public_polyhedron_file():
     f, msgs = build(grid)
     assert f.GetBuildSucceeded(), msgs.errors
     assert f.GetNumberOfCells() == 4
+
+
+def test_ghost_cells_are_left_out():
+    """Cells another piece owns (vtkGhostType DUPLICATECELL) are not part of
+    this piece's structure, so a distributed render does not count them
+    twice; the face between owned and ghost cells becomes a boundary."""
+    from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+    grid = M.hex_block(4, 1, 1)
+    ghosts = vtkUnsignedCharArray()
+    ghosts.SetName("vtkGhostType")
+    for c in range(4):
+        ghosts.InsertNextValue(1 if c >= 2 else 0)  # cells 2, 3: DUPLICATECELL
+    grid.GetCellData().AddArray(ghosts)
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfCells() == 2 and f.GetNumberOfGhostCells() == 2
+    assert f.GetNumberOfFaces() == 11 and f.GetNumberOfBoundaryFaces() == 10
+    n, cells, segs = trace(tracer_for(f.GetOutput()), [-1, 0.5, 0.5], [1, 0, 0])
+    assert list(cells) == [0, 1] and abs(segs[-1, 1] - 3.0) < 1e-12
