@@ -346,3 +346,20 @@ def test_gpu_memory_per_face():
     assert cell_mapper.GetBytesPerFace() < point_mapper.GetBytesPerFace() - 8.0
     win1.Finalize()
     assert cell_mapper.GetGPUMemoryBytes() == 0  # released with the context
+
+
+@pytest.mark.parametrize("name", ["flange_nonconvex_cells", "lattice_rays", "hanging_nodes_cell",
+                                  "offset_1e6"])
+def test_many_rays_complete(name):
+    """120,000 rays per hard scene (400x300): none given up, image still
+    within the bounds of the reference."""
+    out, prop, ren, array, assoc = SCENES[name]()
+    if name == "lattice_rays":  # keep pixel centres on the lattice at this size
+        ren.GetActiveCamera().SetParallelScale(ren.GetActiveCamera().GetParallelScale() * 300 / H)
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, 400, 300, array, assoc)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    image, _ = scene.reference_image(out, ren, prop, 400, 300, array, assoc)
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    rmse, p999, worst = compare(gpu, cpu)
+    print(f"{name} at 400x300: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}")
+    assert rmse < 0.006 and p999 < 0.08
