@@ -291,6 +291,9 @@ void vtkFaceLinkedEGLRenderWindow::Finalize()
   in.Surface = EGL_NO_SURFACE;
   in.Context = EGL_NO_CONTEXT;
   in.Display = EGL_NO_DISPLAY;
+  in.SurfaceSize[0] = in.SurfaceSize[1] = 0;
+  in.Tried = false; // a later InitializeEGL starts afresh
+  this->EGLError.clear();
   this->SetReadyForRendering(false);
 }
 

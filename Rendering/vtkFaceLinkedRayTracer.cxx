@@ -18,6 +18,8 @@ struct vtkFaceLinkedRayTracer::vtkInternals
   vtkSmartPointer<vtkUnstructuredGrid> Input;
   vtkMTimeType PreparedTime = 0;
   vtkUnstructuredGrid* PreparedFor = nullptr;
+  const void* PreparedPoints = nullptr; // identity only, never dereferenced
+  const void* PreparedCells = nullptr;
   facelinked::FaceLinkedStructure Structure;
   std::vector<double> Points;
   std::unique_ptr<facelinked::FaceLinkedTracer> Tracer;
@@ -53,7 +55,10 @@ bool vtkFaceLinkedRayTracer::Prepare()
     this->LastError = "no input grid";
     return false;
   }
-  if (in.Tracer && in.PreparedFor == in.Input && in.PreparedTime >= in.Input->GetMTime())
+  // The mesh's time: new scalar values need no new structure. (New points
+  // or cell objects may carry older times: compare them too.)
+  if (in.Tracer && in.PreparedFor == in.Input && in.PreparedTime >= in.Input->GetMeshMTime() &&
+    in.PreparedPoints == in.Input->GetPoints() && in.PreparedCells == in.Input->GetCells())
   {
     return true;
   }
@@ -73,7 +78,9 @@ bool vtkFaceLinkedRayTracer::Prepare()
   in.Tracer = std::make_unique<facelinked::FaceLinkedTracer>(
     in.Structure, in.Points.data(), static_cast<std::int64_t>(in.Points.size() / 3));
   in.PreparedFor = in.Input;
-  in.PreparedTime = in.Input->GetMTime();
+  in.PreparedTime = in.Input->GetMeshMTime();
+  in.PreparedPoints = in.Input->GetPoints();
+  in.PreparedCells = in.Input->GetCells();
   return true;
 }
 

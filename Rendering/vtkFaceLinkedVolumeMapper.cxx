@@ -24,6 +24,7 @@
 #include "vtkRenderer.h"
 #include "vtkShaderProgram.h"
 #include "vtkSmartPointer.h"
+#include "vtkWeakPointer.h"
 #include "vtkTextureObject.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkVolume.h"
@@ -98,17 +99,6 @@ struct GPUBuffer
   }
 };
 
-void ColumnMajor(const vtkMatrix4x4* m, float out[16])
-{
-  for (int r = 0; r < 4; ++r)
-  {
-    for (int c = 0; c < 4; ++c)
-    {
-      out[c * 4 + r] = static_cast<float>(m->GetElement(r, c));
-    }
-  }
-}
-
 } // namespace
 
 struct vtkFaceLinkedVolumeMapper::vtkInternals
@@ -116,6 +106,8 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   // Geometry, rebuilt when the input changes.
   vtkUnstructuredGrid* GeometryFor = nullptr;
   vtkMTimeType GeometryTime = 0;
+  const void* GeometryPoints = nullptr; // identity only, never dereferenced
+  const void* GeometryCells = nullptr;
   facelinked::FaceLinkedStructure Structure;
   std::vector<double> Points;
   std::unique_ptr<facelinked::FaceLinkedTracer> Tracer;
@@ -132,6 +124,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkVolumeProperty* TransferFor = nullptr;
   vtkNew<vtkTextureObject> TransferTexture;
   double Range[2] = { 0.0, 1.0 };
+  bool ClampColor = true, ClampOpacity = true;
   // Opaque depth, blitted into a framebuffer of our own.
   vtkNew<vtkTextureObject> DepthTexture;
   vtkNew<vtkTextureObject> DepthColor;
@@ -141,7 +134,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   // Drawing.
   vtkNew<vtkOpenGLVertexArrayObject> VAO;
   vtkShaderProgram* PreparedProgram = nullptr;
-  vtkWindow* Window = nullptr;
+  vtkWeakPointer<vtkWindow> Window; // where the GPU resources live
   bool GeometryOnGPU = false;
   std::size_t GridBytes = 0; ///< the grid's buffers (not the transfer function)
 };
@@ -222,10 +215,14 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   // 1. The structure and its GPU copy: only when the input or the scalars'
   // association changed.
-  if (in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.GeometryOnGPU ||
-    in.PackedForPoints != pointScalars)
+  // The mesh's time, not the grid's: new scalar values must not rebuild it.
+  // (New points or cell objects may carry older times: compare them too.)
+  const vtkMTimeType meshTime = grid->GetMeshMTime();
+  const bool sameMesh = in.GeometryFor == grid && in.GeometryTime >= meshTime &&
+    in.GeometryPoints == grid->GetPoints() && in.GeometryCells == grid->GetCells();
+  if (!sameMesh || !in.GeometryOnGPU || in.PackedForPoints != pointScalars)
   {
-    const bool newInput = in.GeometryFor != grid || in.GeometryTime < grid->GetMTime() || !in.Tracer;
+    const bool newInput = !sameMesh || !in.Tracer;
     if (newInput)
     {
       std::string why, warnings;
@@ -262,7 +259,9 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       return;
     }
     in.GeometryFor = grid;
-    in.GeometryTime = grid->GetMTime();
+    in.GeometryTime = meshTime;
+    in.GeometryPoints = grid->GetPoints();
+    in.GeometryCells = grid->GetCells();
     in.GeometryOnGPU = true;
     in.ScalarsFor = nullptr; // the scalar buffers depend on the geometry
     ++this->NumberOfGeometryUploads;
@@ -320,14 +319,24 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   // 3. The transfer functions, tabulated over their node range.
   vtkVolumeProperty* prop = vol->GetProperty();
+  // One channel: the grey function; three: the RGB function.
+  const bool gray = prop->GetColorChannels(0) == 1;
+  vtkColorTransferFunction* color = gray ? nullptr : prop->GetRGBTransferFunction(0);
+  vtkPiecewiseFunction* grayFunction = gray ? prop->GetGrayTransferFunction(0) : nullptr;
+  vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
+  const vtkMTimeType colorTime = gray ? grayFunction->GetMTime() : color->GetMTime();
   if (in.TransferFor != prop || in.TransferTime < prop->GetMTime() ||
-    in.TransferTime < prop->GetRGBTransferFunction(0)->GetMTime() ||
-    in.TransferTime < prop->GetScalarOpacity(0)->GetMTime())
+    in.TransferTime < colorTime || in.TransferTime < opacity->GetMTime())
   {
-    vtkColorTransferFunction* color = prop->GetRGBTransferFunction(0);
-    vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
     double cr[2], orange[2];
-    color->GetRange(cr);
+    if (gray)
+    {
+      grayFunction->GetRange(cr);
+    }
+    else
+    {
+      color->GetRange(cr);
+    }
     opacity->GetRange(orange);
     in.Range[0] = std::min(cr[0], orange[0]);
     in.Range[1] = std::max(cr[1], orange[1]);
@@ -335,9 +344,22 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     {
       in.Range[1] = in.Range[0] + 1.0;
     }
+    in.ClampColor = (gray ? grayFunction->GetClamping() : color->GetClamping()) != 0;
+    in.ClampOpacity = opacity->GetClamping() != 0;
     const int n = this->TransferFunctionSize;
     std::vector<double> rgb(3 * n), a(n);
-    color->GetTable(in.Range[0], in.Range[1], n, rgb.data());
+    if (gray)
+    {
+      grayFunction->GetTable(in.Range[0], in.Range[1], n, a.data());
+      for (int i = 0; i < n; ++i)
+      {
+        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = a[i];
+      }
+    }
+    else
+    {
+      color->GetTable(in.Range[0], in.Range[1], n, rgb.data());
+    }
     opacity->GetTable(in.Range[0], in.Range[1], n, a.data());
     std::vector<float> table(4 * n);
     for (int i = 0; i < n; ++i)
@@ -359,9 +381,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       return;
     }
     in.TransferFor = prop;
-    in.TransferTime = prop->GetMTime();
-    in.TransferTime = std::max(in.TransferTime, color->GetMTime());
-    in.TransferTime = std::max(in.TransferTime, opacity->GetMTime());
+    in.TransferTime = std::max({ prop->GetMTime(), colorTime, opacity->GetMTime() });
   }
   in.GridBytes = in.Planes.Bytes + in.Topology.Bytes + in.VertexIds.Bytes + in.BVHNodes.Bytes +
     in.BVHFaces.Bytes + in.PointBuffer.Bytes + in.CellValues.Bytes;
@@ -383,12 +403,15 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &drawFramebuffer);
   state->PushReadFramebufferBinding();
   state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
+  // The default framebuffer names its depth buffer GL_DEPTH, others
+  // GL_DEPTH_ATTACHMENT.
+  const GLenum depthAttachment = drawFramebuffer == 0 ? GL_DEPTH : GL_DEPTH_ATTACHMENT;
   GLint depthBits = 0, stencilBits = 0, depthType = 0;
-  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, depthAttachment,
     GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depthBits);
-  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, depthAttachment,
     GL_FRAMEBUFFER_ATTACHMENT_STENCIL_SIZE, &stencilBits);
-  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+  glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, depthAttachment,
     GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &depthType);
   const int depthFormat = stencilBits > 0 ? -1
     : depthType == GL_FLOAT                 ? vtkTextureObject::Float32
@@ -458,25 +481,54 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     in.PreparedProgram = program;
   }
 
-  // Matrices: clip space -> model (the volume's frame) -> local frame.
+  // The pixel rays: near- and far-plane points as affine functions of NDC
+  // (x, y), in double, in the local frame. (At a fixed NDC z the
+  // unprojection of VTK's projections is affine in x and y.)
   vtkCamera* cam = ren->GetActiveCamera();
   const double aspect = static_cast<double>(width) / height;
-  vtkNew<vtkMatrix4x4> worldToNdc, modelToNdc, ndcToModel, ndcToWorld, toLocal, ndcToLocal;
+  vtkNew<vtkMatrix4x4> worldToNdc, modelToNdc, ndcToModel;
   worldToNdc->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0));
   vtkMatrix4x4::Multiply4x4(worldToNdc, vol->GetMatrix(), modelToNdc);
   vtkMatrix4x4::Invert(modelToNdc, ndcToModel);
-  vtkMatrix4x4::Invert(worldToNdc, ndcToWorld);
-  toLocal->Identity();
-  for (int k = 0; k < 3; ++k)
+  auto toLocal = [&](double x, double y, double z, double p[3])
   {
-    toLocal->SetElement(k, 3, -in.Structure.Origin[k]);
+    const double in4[4] = { x, y, z, 1.0 };
+    double out4[4];
+    ndcToModel->MultiplyPoint(in4, out4);
+    for (int k = 0; k < 3; ++k)
+    {
+      p[k] = out4[k] / out4[3] - in.Structure.Origin[k];
+    }
+  };
+  for (const auto& plane : { std::make_pair(-1.0, "uNear"), std::make_pair(1.0, "uFar") })
+  {
+    double c[3], px[3], py[3];
+    toLocal(0.0, 0.0, plane.first, c);
+    toLocal(1.0, 0.0, plane.first, px);
+    toLocal(0.0, 1.0, plane.first, py);
+    const float origin[3] = { float(c[0]), float(c[1]), float(c[2]) };
+    const float dx[3] = { float(px[0] - c[0]), float(px[1] - c[1]), float(px[2] - c[2]) };
+    const float dy[3] = { float(py[0] - c[0]), float(py[1] - c[1]), float(py[2] - c[2]) };
+    program->SetUniform3f((std::string(plane.second) + "Origin").c_str(), origin);
+    program->SetUniform3f((std::string(plane.second) + "DX").c_str(), dx);
+    program->SetUniform3f((std::string(plane.second) + "DY").c_str(), dy);
   }
-  vtkMatrix4x4::Multiply4x4(toLocal, ndcToModel, ndcToLocal);
-  float m[16];
-  ColumnMajor(ndcToLocal, m);
-  program->SetUniformMatrix4x4("uNDCToLocal", m);
-  ColumnMajor(ndcToWorld, m);
-  program->SetUniformMatrix4x4("uNDCToWorld", m);
+  // Local vectors to world lengths: the linear part of the volume's matrix
+  // (column-major for GLSL).
+  float linear[9];
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      linear[c * 3 + r] = static_cast<float>(vol->GetMatrix()->GetElement(r, c));
+    }
+  }
+  program->SetUniformMatrix3x3("uLocalToWorldLinear", linear);
+  double clip[2];
+  cam->GetClippingRange(clip);
+  const float clipRange[2] = { static_cast<float>(clip[0]), static_cast<float>(clip[1]) };
+  program->SetUniform2f("uClipRange", clipRange);
+  program->SetUniformi("uParallel", cam->GetParallelProjection() ? 1 : 0);
 
   struct Binding
   {
@@ -509,7 +561,36 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       static_cast<std::size_t>(this->MaximumNumberOfCrossings))));
   program->SetUniformf("uDiagonal", static_cast<float>(diag));
   program->SetUniformi("uUseDepth", hasDepth ? 1 : 0);
+  program->SetUniformi("uClampColor", in.ClampColor ? 1 : 0);
+  program->SetUniformi("uClampOpacity", in.ClampOpacity ? 1 : 0);
 
+  // Incomplete rays are drawn (1, 0, 1, 1), which the blend leaves as is. To
+  // count them, read the viewport before and after the pass. The render
+  // framebuffer may be multisampled (glReadPixels fails on it), so resolve it
+  // with a blit into our own single-sampled colour texture and read that.
+  auto readColor = [&](std::vector<unsigned char>& pixels)
+  {
+    pixels.resize(4 * static_cast<std::size_t>(width) * height);
+    GLint drawBuffer = GL_COLOR_ATTACHMENT0;
+    glGetIntegerv(GL_DRAW_BUFFER0, &drawBuffer);
+    state->PushReadFramebufferBinding();
+    state->PushDrawFramebufferBinding();
+    state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
+    state->vtkglReadBuffer(static_cast<unsigned int>(drawBuffer));
+    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    state->vtkglBlitFramebuffer(x0, y0, x0 + width, y0 + height, 0, 0, width, height,
+      GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    in.DepthFBO->Bind(GL_READ_FRAMEBUFFER);
+    state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+    state->PopDrawFramebufferBinding();
+    state->PopReadFramebufferBinding();
+  };
+  std::vector<unsigned char> before;
+  if (this->CountIncompleteRays && hasDepth)
+  {
+    readColor(before);
+  }
   {
     vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
     vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
@@ -531,30 +612,15 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   this->NumberOfIncompleteRays = 0;
   if (this->CountIncompleteRays && hasDepth)
   {
-    // The shader writes exactly (1, 0, 1, 1) for such rays; with alpha 1
-    // the blend leaves it unchanged.
-    std::vector<unsigned char> pixels(4 * static_cast<std::size_t>(width) * height);
-    // The render framebuffer may be multisampled (glReadPixels fails on
-    // it): resolve what was drawn into our own single-sampled colour
-    // texture with a blit, then read that.
-    GLint drawBuffer = GL_COLOR_ATTACHMENT0;
-    glGetIntegerv(GL_DRAW_BUFFER0, &drawBuffer);
-    state->PushReadFramebufferBinding();
-    state->PushDrawFramebufferBinding();
-    state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
-    state->vtkglReadBuffer(static_cast<unsigned int>(drawBuffer));
-    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
-    state->vtkglBlitFramebuffer(x0, y0, x0 + width, y0 + height, 0, 0, width, height,
-      GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    in.DepthFBO->Bind(GL_READ_FRAMEBUFFER);
-    state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
-    state->PopDrawFramebufferBinding();
-    state->PopReadFramebufferBinding();
-    for (std::size_t i = 0; i < pixels.size(); i += 4)
+    // Only pixels this pass turned magenta count: another volume's given-up
+    // rays may be magenta already.
+    std::vector<unsigned char> after;
+    readColor(after);
+    for (std::size_t i = 0; i < after.size(); i += 4)
     {
-      this->NumberOfIncompleteRays +=
-        pixels[i] == 255 && pixels[i + 1] == 0 && pixels[i + 2] == 255 ? 1 : 0;
+      const bool now = after[i] == 255 && after[i + 1] == 0 && after[i + 2] == 255;
+      const bool was = before[i] == 255 && before[i + 1] == 0 && before[i + 2] == 255;
+      this->NumberOfIncompleteRays += now && !was ? 1 : 0;
     }
     if (this->NumberOfIncompleteRays > 0)
     {

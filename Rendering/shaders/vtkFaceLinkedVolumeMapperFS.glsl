@@ -22,8 +22,15 @@ uniform usamplerBuffer uBVHFaces;
 uniform sampler2D uTransferFunction; // RGBA over [uScalarRange.x, .y]
 uniform sampler2D uOpaqueDepth;
 
-uniform mat4 uNDCToLocal;   // clip space -> structure's local frame
-uniform mat4 uNDCToWorld;   // clip space -> world (for world lengths)
+// The pixel's ray: its points on the near and far planes are affine in the
+// pixel's NDC (x, y), computed in double on the CPU (a float unprojection
+// through w cancels badly when far/near is large). Local frame.
+uniform vec3 uNearOrigin, uNearDX, uNearDY; // near point = origin + x dx + y dy
+uniform vec3 uFarOrigin, uFarDX, uFarDY;
+uniform mat3 uLocalToWorldLinear; // world lengths of local vectors
+// Opaque depth -> ray parameter: eye depths of the clipping planes.
+uniform vec2 uClipRange;
+uniform int uParallel;
 uniform vec2 uScalarRange;
 uniform float uUnitDistance;
 uniform float uSampleDistance; // world units, point scalars
@@ -32,6 +39,8 @@ uniform int uMaxLoop;          // faces of the largest cell
 uniform int uMaxCrossings;     // bound on face crossings per ray
 uniform float uDiagonal;       // of the grid, local units
 uniform int uUseDepth;
+uniform int uClampColor;   // 0: colour 0 outside the transfer function's range
+uniform int uClampOpacity; // 0: opacity 0 outside it
 
 const uint NoFace = 0xFFFFFFFFu;
 const float Infinity = 3.0e38;
@@ -242,7 +251,14 @@ vec4 Lookup(float s)
 {
   float u = (s - uScalarRange.x) / max(uScalarRange.y - uScalarRange.x, 1e-30);
   float n = float(textureSize(uTransferFunction, 0).x);
-  return texture(uTransferFunction, vec2((clamp(u, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5));
+  vec4 c = texture(uTransferFunction, vec2((clamp(u, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5));
+  if (u < 0.0 || u > 1.0)
+  {
+    // VTK's functions with clamping off are zero outside their range.
+    c.rgb = uClampColor == 1 ? c.rgb : vec3(0.0);
+    c.a = uClampOpacity == 1 ? c.a : 0.0;
+  }
+  return c;
 }
 
 void Add(inout vec4 acc, vec4 rgba, float len)
@@ -358,7 +374,7 @@ bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float t
     if (nonConvex)
     {
       float miss = DistanceOutsidePolygon(o + max(t, s) * v, f, size);
-      if (s < t - tol - 0.05 * size)
+      if (s < t - tol - 0.05 * size / length(v))
       {
         continue;
       }
@@ -474,21 +490,19 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tF
 void main()
 {
   vec2 ndc = 2.0 * texCoord - 1.0;
-  vec4 nearH = uNDCToLocal * vec4(ndc, -1.0, 1.0);
-  vec4 farH = uNDCToLocal * vec4(ndc, 1.0, 1.0);
-  vec3 o = nearH.xyz / nearH.w;
-  vec3 v = farH.xyz / farH.w - o; // t in [0, 1] from the near to the far plane
-  vec4 nearW = uNDCToWorld * vec4(ndc, -1.0, 1.0);
-  vec4 farW = uNDCToWorld * vec4(ndc, 1.0, 1.0);
-  float lenScale = length(farW.xyz / farW.w - nearW.xyz / nearW.w);
+  vec3 o = uNearOrigin + ndc.x * uNearDX + ndc.y * uNearDY;
+  vec3 v = uFarOrigin + ndc.x * uFarDX + ndc.y * uFarDY - o; // t in [0, 1]: near -> far
+  float lenScale = length(uLocalToWorldLinear * v);
   float tFar = 1.0;
   if (uUseDepth == 1)
   {
     float depth = texture(uOpaqueDepth, texCoord).r;
     if (depth < 1.0)
     {
-      vec4 dH = uNDCToLocal * vec4(ndc, 2.0 * depth - 1.0, 1.0);
-      tFar = clamp(dot(dH.xyz / dH.w - o, v) / dot(v, v), 0.0, 1.0);
+      // Eye depth is linear along the ray: t = (de - near) / (far - near).
+      float n = uClipRange.x, f = uClipRange.y, z = 2.0 * depth - 1.0;
+      float de = uParallel == 1 ? n + 0.5 * (z + 1.0) * (f - n) : 2.0 * f * n / ((f + n) - z * (f - n));
+      tFar = clamp((de - n) / (f - n), 0.0, 1.0);
     }
   }
   float tol = 1e-5 * (uDiagonal + length(o)) / length(v);
@@ -498,8 +512,15 @@ void main()
   uint prevFace = NoFace;
   int crossings = 0;
   bool complete = true;
-  for (int run = 0; run < 64; ++run)
+  // As many runs as the ray has entries; the crossings bound ends a
+  // pathological ray (and marks it).
+  for (int run = 0; run <= uMaxCrossings; ++run)
   {
+    if (run == uMaxCrossings)
+    {
+      complete = false;
+      break;
+    }
     float entryT;
     uint entryFace;
     NextEntry(o, v, tEnd - tol, prevT, prevFace, entryT, entryFace);

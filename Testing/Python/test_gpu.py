@@ -363,3 +363,123 @@ def test_many_rays_complete(name):
     rmse, p999, worst = compare(gpu, cpu)
     print(f"{name} at 400x300: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}")
     assert rmse < 0.006 and p999 < 0.08
+
+
+def render_and_compare(out, prop, ren, array, assoc, w=W, h=H):
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, w, h, array, assoc)
+    image, _ = scene.reference_image(out, ren, prop, w, h, array, assoc)
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    return compare(gpu, cpu), mapper, win
+
+
+def test_extreme_clipping_range():
+    """far / near = 1e8: the ray set-up stays exact (it is computed in
+    double; a float unprojection through w lost 0.06-0.2 RMSE here)."""
+    for make, array, assoc in ((lambda: scene.read_mesh(facelinked.DEFAULT_DATASET), "T", "point"),
+                               (lambda: M.voronoi_box(100, seed=8), "cscalar", "cell")):
+        out, prop, ren = default_scene(make(), array, assoc)
+        d = scene.diagonal(out)
+        ren.GetActiveCamera().SetClippingRange(1e-4 * d, 1e4 * d)
+        (rmse, p999, _), mapper, _ = render_and_compare(out, prop, ren, array, assoc)
+        print(f"clip ratio 1e8: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}")
+        assert mapper.GetNumberOfIncompleteRays() == 0
+        assert rmse < 0.006 and p999 < 0.08
+
+
+def test_ray_with_a_hundred_entries():
+    """100 disjoint cells in a row: a ray enters the mesh 100 times."""
+    from vtkmodules.vtkFiltersCore import vtkAppendFilter
+    app = vtkAppendFilter()
+    app.MergePointsOff()
+    for i in range(100):
+        app.AddInputData(M.transformed(M.hex_block(1, 1, 1), scale=1.0, offset=(2.0 * i, 0, 0)))
+    app.Update()
+    out = build(app.GetOutput())[0].GetOutput()
+    prop = scene.default_property(0.0, 1.0, 5.0, max_opacity=0.05)
+    ren = camera(vtkRenderer(), (-10.0, 0.5, 0.5), (0.0, 0.5, 0.5), clip=(1.0, 500.0), angle=8.0)
+    (rmse, p999, _), mapper, _ = render_and_compare(out, prop, ren, "cscalar", "cell", 64, 48)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    assert rmse < 0.006 and p999 < 0.08
+
+
+def test_clamping_off_and_gray_transfer_functions():
+    from vtkmodules.vtkRenderingCore import vtkColorTransferFunction
+    out, prop, ren = default_scene(M.voronoi_box(80, seed=2), "pscalar", "point")
+    narrow = vtkColorTransferFunction()
+    narrow.AddRGBPoint(0.3, 0.1, 0.9, 0.2)
+    narrow.AddRGBPoint(0.6, 0.9, 0.2, 0.1)
+    narrow.ClampingOff()
+    op = vtkPiecewiseFunction()
+    op.AddPoint(0.3, 0.2)
+    op.AddPoint(0.6, 0.8)
+    op.ClampingOff()
+    prop.SetColor(narrow)
+    prop.SetScalarOpacity(op)
+    (rmse, p999, _), _, _ = render_and_compare(out, prop, ren, "pscalar", "point")
+    print(f"clamping off: RMSE {rmse:.4f}")
+    assert rmse < 0.006 and p999 < 0.08
+    gray = vtkPiecewiseFunction()
+    gray.AddPoint(0.0, 0.1)
+    gray.AddPoint(1.0, 1.0)
+    prop.SetColor(gray)
+    op.ClampingOn()
+    ren.RemoveAllViewProps()  # gpu_image adds a volume each time
+    (rmse, p999, _), _, _ = render_and_compare(out, prop, ren, "pscalar", "point")
+    print(f"gray transfer function: RMSE {rmse:.4f}")
+    assert rmse < 0.006 and p999 < 0.08
+
+
+def test_new_scalar_values_update_the_image_without_a_geometry_upload():
+    out, prop, ren = default_scene(M.voronoi_box(60, seed=3), "pscalar", "point")
+    gpu0, mapper, win = scene.gpu_image(out, ren, prop, 64, 48, "pscalar", "point")
+    arr = out.GetPointData().GetArray("pscalar")
+    for i in range(arr.GetNumberOfTuples()):
+        arr.SetValue(i, 1.0 - arr.GetValue(i))
+    arr.Modified()
+    win.Render()
+    gpu1 = scene.grab_rgb(win)
+    assert mapper.GetNumberOfGeometryUploads() == 1
+    assert np.abs(gpu1 - gpu0).max() > 0.1
+    image, _ = scene.reference_image(out, ren, prop, 64, 48, "pscalar", "point")
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    assert compare(gpu1, cpu)[0] < 0.006
+
+
+def test_incomplete_rays_are_counted_per_mapper():
+    """Mapper A gives up (a crossing bound of 16 on a 40-cell row); mapper B
+    in the same renderer must not count A's magenta pixels as its own."""
+    long_row = build(M.hex_block(40, 2, 2))[0].GetOutput()
+    other = build(M.transformed(M.voronoi_box(40, seed=1), offset=(0, 5, 0)))[0].GetOutput()
+    prop = scene.default_property(0.0, 1.0, 20.0)
+    ren = camera(vtkRenderer(), (-30.0, 3.0, 1.0), (20.0, 3.0, 1.0), clip=(1.0, 200.0))
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    win.SetSize(64, 48)
+    win.AddRenderer(ren)
+    mappers = []
+    for grid, limit in ((long_row, 16), (other, 0)):
+        m = facelinked.vtkFaceLinkedVolumeMapper()
+        m.SetInputData(grid)
+        m.SetScalarModeToUsePointFieldData()
+        m.SelectScalarArray("pscalar")
+        if limit:
+            m.SetMaximumNumberOfCrossings(limit)
+        v = vtkVolume()
+        v.SetMapper(m)
+        v.SetProperty(prop)
+        ren.AddVolume(v)
+        mappers.append(m)
+    from fltest import Messages
+    Messages(mappers[0])  # its warning is expected
+    win.Render()
+    assert mappers[0].GetNumberOfIncompleteRays() > 0
+    assert mappers[1].GetNumberOfIncompleteRays() == 0
+
+
+def test_egl_window_can_be_finalized_and_reused():
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    assert win.InitializeEGL()
+    win.Finalize()
+    assert win.InitializeEGL(), win.GetEGLError()
+    out, prop, ren = default_scene(M.hex_block(2, 2, 2), "pscalar", "point")
+    gpu, mapper, _ = scene.gpu_image(out, ren, prop, 32, 32, "pscalar", "point", window=win)
+    assert not mapper.GetLastError() and gpu.max() > 0.2
