@@ -294,6 +294,31 @@ void AddSegment(inout vec4 acc, float s0, float s1, float len)
 
 // --- the walk (FaceLinkedTracer::Walk) --------------------------------------
 
+// Lines 7-17 of figure 6: advances (f, side) to the next face of the cell
+// entered through entryFace; false once the loop is back at entryFace. s is
+// the distance at which the ray leaves through f, or Infinity where it
+// cannot (it runs into the cell there, or f was just crossed at this t).
+bool NextExitCandidate(inout uint f, inout bool side, uint entryFace, uint avoidA, uint avoidB,
+  vec3 o, vec3 v, out float s)
+{
+  Next(f, side);
+  s = Infinity;
+  if (f == entryFace)
+  {
+    return false;
+  }
+  if (f != avoidA && f != avoidB)
+  {
+    vec4 pl = PlaneTowards(f, side);
+    float denom = dot(pl.xyz, v);
+    if (denom < 0.0)
+    {
+      s = (pl.w - dot(pl.xyz, o)) / denom;
+    }
+  }
+  return true;
+}
+
 // Exit of the current cell: figure 6's nearest plane, near-ties decided by
 // the polygons (interior before boundary), or in a non-convex cell the
 // nearest crossing ahead whose polygon holds the point.
@@ -306,33 +331,20 @@ bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float t
   uint f = entryFace;
   bool side = entrySide;
   exitFace = NoFace;
-  for (int visits = 0; visits < uMaxLoop; ++visits)
+  float s;
+  for (int visits = 0;
+       visits < uMaxLoop && NextExitCandidate(f, side, entryFace, avoidA, avoidB, o, v, s); ++visits)
   {
-    Next(f, side);
-    if (f == entryFace)
+    if (s < minT)
     {
-      break;
+      secondT = minT;
+      minT = s;
+      exitFace = f;
+      exitSide = side;
     }
-    if (f == avoidA || f == avoidB)
+    else
     {
-      continue;
-    }
-    vec4 pl = PlaneTowards(f, side);
-    float denom = dot(pl.xyz, v);
-    if (denom < 0.0)
-    {
-      float s = (pl.w - dot(pl.xyz, o)) / denom;
-      if (s < minT)
-      {
-        secondT = minT;
-        minT = s;
-        exitFace = f;
-        exitSide = side;
-      }
-      else
-      {
-        secondT = min(secondT, s);
-      }
+      secondT = min(secondT, s);
     }
   }
   if (exitFace == NoFace)
@@ -352,24 +364,13 @@ bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float t
   float inside = 1e-6 * uDiagonal;
   f = entryFace;
   side = entrySide;
-  for (int visits = 0; visits < uMaxLoop; ++visits)
+  for (int visits = 0;
+       visits < uMaxLoop && NextExitCandidate(f, side, entryFace, avoidA, avoidB, o, v, s); ++visits)
   {
-    Next(f, side);
-    if (f == entryFace)
-    {
-      break;
-    }
-    if (f == avoidA || f == avoidB)
+    if (s == Infinity)
     {
       continue;
     }
-    vec4 pl = PlaneTowards(f, side);
-    float denom = dot(pl.xyz, v);
-    if (!(denom < 0.0))
-    {
-      continue;
-    }
-    float s = (pl.w - dot(pl.xyz, o)) / denom;
     float size;
     if (nonConvex)
     {
