@@ -92,7 +92,7 @@ set(facelinked_module_link "${CMAKE_BINARY_DIR}/FaceLinkedModuleSource")
 file(CREATE_LINK "${CMAKE_CURRENT_SOURCE_DIR}" "${facelinked_module_link}" SYMBOLIC)
 vtk_module_scan(
   MODULE_FILES "${facelinked_module_link}/vtk.module"
-  REQUEST_MODULES FaceLinked::FaceLinked
+  REQUEST_MODULES FaceLinked::FaceLinkedVTK
   PROVIDES_MODULES facelinked_modules
   ENABLE_TESTS OFF)
 set(FACELINKED_MODULE_PASS ON)
@@ -104,6 +104,41 @@ vtk_module_build(
   INSTALL_HEADERS OFF
   CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/facelinked")
 unset(FACELINKED_MODULE_PASS)
+
+# The ParaView plugin: the representation module (Plugin/Representation,
+# the only code that includes ParaView headers) and paraview_add_plugin,
+# which client-server wraps the already built FaceLinked module and the
+# representation and processes the server-manager XML.
+option(FACELINKED_BUILD_PARAVIEW_PLUGIN "Build the ParaView plugin when ParaView is found" ON)
+if (ParaView_FOUND AND FACELINKED_BUILD_PARAVIEW_PLUGIN)
+  vtk_module_scan(
+    MODULE_FILES "${facelinked_module_link}/Plugin/Representation/vtk.module"
+    REQUEST_MODULES FaceLinked::ParaViewRepresentation
+    PROVIDES_MODULES facelinked_pv_modules
+    ENABLE_TESTS OFF)
+  vtk_module_build(
+    MODULES ${facelinked_pv_modules}
+    PACKAGE FaceLinkedParaView
+    INSTALL_EXPORT FaceLinkedParaView
+    INSTALL_HEADERS OFF
+    CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/facelinked")
+  paraview_plugin_scan(
+    PLUGIN_FILES "${CMAKE_CURRENT_SOURCE_DIR}/Plugin/paraview.plugin"
+    PROVIDES_PLUGINS facelinked_plugins
+    ENABLE_BY_DEFAULT ON)
+  set(FACELINKED_PLUGIN_SUBDIRECTORY "paraview-${ParaView_VERSION_MAJOR}.${ParaView_VERSION_MINOR}/plugins")
+  # The installed plugin (<libdir>/<subdir>/FaceLinked/) finds the module
+  # libraries in <libdir>.
+  list(APPEND CMAKE_INSTALL_RPATH "$ORIGIN/../../..")
+  paraview_plugin_build(
+    PLUGINS ${facelinked_plugins}
+    RUNTIME_DESTINATION "${CMAKE_INSTALL_BINDIR}"
+    LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+    LIBRARY_SUBDIRECTORY "${FACELINKED_PLUGIN_SUBDIRECTORY}"
+    TARGET FaceLinked::paraview_plugins)
+  set(FACELINKED_PLUGIN_FILE
+    "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/${FACELINKED_PLUGIN_SUBDIRECTORY}/FaceLinked/FaceLinked.so")
+endif ()
 
 # Python: the wrapped classes plus the pure-Python package (CLI, helpers,
 # the embedded default dataset). Installed where Debian's /usr/bin/python3
@@ -129,7 +164,7 @@ if (FACELINKED_WRAP_PYTHON)
   # libFaceLinked in <prefix>/<libdir>.
   file(RELATIVE_PATH facelinked_py_to_lib
     "/prefix/${FACELINKED_PYTHON_DESTINATION}/facelinked" "/prefix/${CMAKE_INSTALL_LIBDIR}")
-  set_target_properties(FaceLinkedPython PROPERTIES
+  set_target_properties(FaceLinkedVTKPython PROPERTIES
     INSTALL_RPATH "$ORIGIN/${facelinked_py_to_lib}"
     BUILD_RPATH "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
   set(facelinked_python_build_dir "${CMAKE_BINARY_DIR}/${FACELINKED_PYTHON_DESTINATION}/facelinked")

@@ -16,26 +16,26 @@ set(shader_headers)
 foreach (shader_file IN LISTS shader_files)
   vtk_encode_string(
     INPUT         "${shader_file}"
-    EXPORT_HEADER "FaceLinkedModule.h"
-    EXPORT_SYMBOL "FACELINKED_NO_EXPORT"
+    EXPORT_HEADER "FaceLinkedVTKModule.h"
+    EXPORT_SYMBOL "FACELINKEDVTK_NO_EXPORT"
     HEADER_OUTPUT header
     SOURCE_OUTPUT source)
   list(APPEND shader_sources "${source}")
   list(APPEND shader_headers "${header}")
 endforeach ()
 
-vtk_module_add_module(FaceLinked::FaceLinked
+vtk_module_add_module(FaceLinked::FaceLinkedVTK
   CLASSES ${classes}
   SOURCES Filters/vtkFaceLinkedStructureArrays.cxx ${shader_sources} $<TARGET_OBJECTS:FaceLinkedCore>
   PRIVATE_HEADERS Filters/vtkFaceLinkedStructureArrays.h ${shader_headers})
-vtk_module_include(FaceLinked::FaceLinked
+vtk_module_include(FaceLinked::FaceLinkedVTK
   PUBLIC
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/Filters>"
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/Rendering>")
 get_target_property(facelinked_core_includes FaceLinkedCore INTERFACE_INCLUDE_DIRECTORIES)
-vtk_module_include(FaceLinked::FaceLinked PRIVATE "$<BUILD_INTERFACE:${facelinked_core_includes}>")
+vtk_module_include(FaceLinked::FaceLinkedVTK PRIVATE "$<BUILD_INTERFACE:${facelinked_core_includes}>")
 if (TARGET glm::glm)
-  vtk_module_link(FaceLinked::FaceLinked PRIVATE $<BUILD_INTERFACE:glm::glm>)
+  vtk_module_link(FaceLinked::FaceLinkedVTK PRIVATE $<BUILD_INTERFACE:glm::glm>)
 endif ()
 # Headless rendering: EGL, found by the driver (find_package(OpenGL COMPONENTS EGL)).
-vtk_module_link(FaceLinked::FaceLinked PRIVATE OpenGL::EGL)
+vtk_module_link(FaceLinked::FaceLinkedVTK PRIVATE OpenGL::EGL)

@@ -8,6 +8,7 @@
 #include "vtkInformationVector.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
+#include "vtkStreamingDemandDrivenPipeline.h"
 #include "vtkUnstructuredGrid.h"
 
 #include <sstream>
@@ -39,6 +40,17 @@ int vtkFaceLinkedGrid::RequestData(
   if (input == nullptr || output == nullptr)
   {
     return 0;
+  }
+  // An empty piece of a distributed grid is normal: pass it on quietly. A
+  // serial empty input is reported below ("no usable 3D cell").
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  const int pieces = outInfo->Has(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES())
+    ? outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES())
+    : 1;
+  if (input->GetNumberOfCells() == 0 && pieces > 1)
+  {
+    output->ShallowCopy(input);
+    return 1;
   }
 
   this->UpdateProgress(0.0);

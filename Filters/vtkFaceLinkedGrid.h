@@ -48,12 +48,12 @@
 #ifndef vtkFaceLinkedGrid_h
 #define vtkFaceLinkedGrid_h
 
-#include "FaceLinkedModule.h" // for export macro
+#include "FaceLinkedVTKModule.h" // for export macro
 #include "vtkUnstructuredGridAlgorithm.h"
 
 #include <string> // for std::string
 
-class FACELINKED_EXPORT vtkFaceLinkedGrid : public vtkUnstructuredGridAlgorithm
+class FACELINKEDVTK_EXPORT vtkFaceLinkedGrid : public vtkUnstructuredGridAlgorithm
 {
 public:
   static vtkFaceLinkedGrid* New();

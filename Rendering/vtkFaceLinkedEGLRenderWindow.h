@@ -28,13 +28,13 @@
 #ifndef vtkFaceLinkedEGLRenderWindow_h
 #define vtkFaceLinkedEGLRenderWindow_h
 
-#include "FaceLinkedModule.h" // for export macro
+#include "FaceLinkedVTKModule.h" // for export macro
 #include "vtkGenericOpenGLRenderWindow.h"
 
 #include <memory> // for std::unique_ptr
 #include <string> // for std::string
 
-class FACELINKED_EXPORT vtkFaceLinkedEGLRenderWindow : public vtkGenericOpenGLRenderWindow
+class FACELINKEDVTK_EXPORT vtkFaceLinkedEGLRenderWindow : public vtkGenericOpenGLRenderWindow
 {
 public:
   static vtkFaceLinkedEGLRenderWindow* New();

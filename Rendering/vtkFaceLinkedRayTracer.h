@@ -16,7 +16,7 @@
 #ifndef vtkFaceLinkedRayTracer_h
 #define vtkFaceLinkedRayTracer_h
 
-#include "FaceLinkedModule.h" // for export macro
+#include "FaceLinkedVTKModule.h" // for export macro
 #include "vtkObject.h"
 
 #include <memory> // for std::unique_ptr
@@ -30,7 +30,7 @@ class vtkDoubleArray;
 class vtkIdList;
 class vtkUnstructuredGrid;
 
-class FACELINKED_EXPORT vtkFaceLinkedRayTracer : public vtkObject
+class FACELINKEDVTK_EXPORT vtkFaceLinkedRayTracer : public vtkObject
 {
 public:
   static vtkFaceLinkedRayTracer* New();

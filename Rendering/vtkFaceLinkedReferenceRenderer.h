@@ -36,7 +36,7 @@
 #ifndef vtkFaceLinkedReferenceRenderer_h
 #define vtkFaceLinkedReferenceRenderer_h
 
-#include "FaceLinkedModule.h" // for export macro
+#include "FaceLinkedVTKModule.h" // for export macro
 #include "vtkObject.h"
 
 #include <memory> // for std::unique_ptr
@@ -48,7 +48,7 @@ class vtkRenderer;
 class vtkUnstructuredGrid;
 class vtkVolume;
 
-class FACELINKED_EXPORT vtkFaceLinkedReferenceRenderer : public vtkObject
+class FACELINKEDVTK_EXPORT vtkFaceLinkedReferenceRenderer : public vtkObject
 {
 public:
   static vtkFaceLinkedReferenceRenderer* New();

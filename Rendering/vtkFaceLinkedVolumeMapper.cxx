@@ -191,10 +191,14 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
-  if (!grid || grid->GetNumberOfCells() == 0)
+  if (!grid)
   {
-    fail("the input is not a vtkUnstructuredGrid with cells");
+    fail("the input is not a vtkUnstructuredGrid");
     return;
+  }
+  if (grid->GetNumberOfCells() == 0)
+  {
+    return; // nothing to draw (an empty piece of a distributed grid, say)
   }
   if (in.Window && in.Window != rw)
   {

@@ -30,20 +30,21 @@
  *
  * @warning Needs OpenGL 3.2 with texture buffers; errors (no OpenGL render
  * window, a grid larger than GL_MAX_TEXTURE_BUFFER_SIZE, a shader that does
- * not compile) are reported with vtkErrorMacro and nothing is drawn.
+ * not compile) are reported with vtkErrorMacro and nothing is drawn. An
+ * empty grid draws nothing, silently (an empty piece under MPI).
  *
  * @sa vtkFaceLinkedGrid vtkFaceLinkedReferenceRenderer vtkFaceLinkedEGLRenderWindow
  */
 #ifndef vtkFaceLinkedVolumeMapper_h
 #define vtkFaceLinkedVolumeMapper_h
 
-#include "FaceLinkedModule.h" // for export macro
+#include "FaceLinkedVTKModule.h" // for export macro
 #include "vtkUnstructuredGridVolumeMapper.h"
 
 #include <memory> // for std::unique_ptr
 #include <string> // for std::string
 
-class FACELINKED_EXPORT vtkFaceLinkedVolumeMapper : public vtkUnstructuredGridVolumeMapper
+class FACELINKEDVTK_EXPORT vtkFaceLinkedVolumeMapper : public vtkUnstructuredGridVolumeMapper
 {
 public:
   static vtkFaceLinkedVolumeMapper* New();

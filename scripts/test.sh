@@ -33,8 +33,17 @@ from facelinked import vtkFaceLinkedGrid, vtkFaceLinkedRayTracer
 assert \"dist-packages\" in facelinked.__file__, facelinked.__file__
 print(\"imported\", facelinked.__file__)"'
 
+step "installed ParaView plugin loads in pvpython" bash -c 'cd /tmp && env -u PYTHONPATH -u LD_LIBRARY_PATH \
+  xvfb-run -a -s "-screen 0 640x480x24" pvpython -c "
+from paraview.simple import LoadPlugin
+import glob
+plugin = glob.glob(\"/usr/local/lib/paraview-*/plugins/FaceLinked/FaceLinked.so\")[0]
+LoadPlugin(plugin, ns=globals())
+assert \"FaceLinkedGrid\" in globals()
+print(\"loaded\", plugin)"'
+
 cmake -S "$here" -B "$here/build-sanitize" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DFACELINKED_SANITIZE=ON -DFACELINKED_WRAP_PYTHON=OFF > /dev/null || exit 1
+  -DFACELINKED_SANITIZE=ON -DFACELINKED_WRAP_PYTHON=OFF -DFACELINKED_BUILD_PARAVIEW_PLUGIN=OFF > /dev/null || exit 1
 cmake --build "$here/build-sanitize" > /dev/null || exit 1
 step "ctest under ASan+UBSan (C++ tests)" env ASAN_OPTIONS=detect_leaks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

@@ -16,7 +16,7 @@ import vtkmodules.vtkRenderingCore  # noqa: F401
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 import vtkmodules.vtkRenderingVolume  # noqa: F401
 
-from .FaceLinked import (  # noqa: F401
+from .FaceLinkedVTK import (  # noqa: F401
     vtkFaceLinkedEGLRenderWindow,
     vtkFaceLinkedGrid,
     vtkFaceLinkedRayTracer,

@@ -8,7 +8,7 @@ endforeach ()
 # VTK-level tests of the filter and tracer (C++).
 add_executable(TestFaceLinkedGridFilter TestFaceLinkedGridFilter.cxx)
 target_link_libraries(TestFaceLinkedGridFilter PRIVATE
-  FaceLinked::FaceLinked VTK::IOXML VTK::IOLegacy VTK::FiltersCore VTK::FiltersGeometry
+  FaceLinked::FaceLinkedVTK VTK::IOXML VTK::IOLegacy VTK::FiltersCore VTK::FiltersGeometry
   VTK::CommonDataModel VTK::CommonCore VTK::FiltersGeneral VTK::RenderingCore)
 add_test(NAME vtk.TestFaceLinkedGridFilter
   COMMAND TestFaceLinkedGridFilter "${CMAKE_SOURCE_DIR}/../shared/data/public"
@@ -17,7 +17,7 @@ add_test(NAME vtk.TestFaceLinkedGridFilter
 # Headless rendering (EGL): skipped with code 125 where no EGL context exists.
 add_executable(TestFaceLinkedEGLRenderWindow TestFaceLinkedEGLRenderWindow.cxx)
 target_link_libraries(TestFaceLinkedEGLRenderWindow PRIVATE
-  FaceLinked::FaceLinked VTK::RenderingOpenGL2 VTK::FiltersSources VTK::RenderingCore)
+  FaceLinked::FaceLinkedVTK VTK::RenderingOpenGL2 VTK::FiltersSources VTK::RenderingCore)
 vtk_module_autoinit(TARGETS TestFaceLinkedEGLRenderWindow MODULES VTK::RenderingOpenGL2)
 add_test(NAME gl.TestFaceLinkedEGLRenderWindow COMMAND TestFaceLinkedEGLRenderWindow)
 set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES

@@ -310,9 +310,9 @@ def test_errors_are_reported_not_fatal():
     vol.SetMapper(mapper)
     vol.SetProperty(prop)
     ren.AddVolume(vol)
-    mapper.SetInputData(vtkUnstructuredGrid())           # empty input
+    mapper.SetInputData(vtkUnstructuredGrid())           # empty input: nothing drawn
     win.Render()
-    assert errors and "vtkUnstructuredGrid with cells" in mapper.GetLastError()
+    assert not errors and not mapper.GetLastError()
     mapper.SetInputData(M.two_cubes_nonmanifold())       # cannot build
     win.Render()
     assert "cannot build" in mapper.GetLastError()

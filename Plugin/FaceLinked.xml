@@ -1,0 +1,89 @@
+<ServerManagerConfiguration>
+  <!-- The Face-Linked Grid filter: vtkFaceLinkedGrid, its statistics as the
+       output's field data (FaceLinked.Statistics, named components). -->
+  <ProxyGroup name="filters">
+    <SourceProxy name="FaceLinkedGrid" class="vtkFaceLinkedGrid" label="Face-Linked Grid">
+      <Documentation long_help="Builds the face-linked structure of an unstructured grid."
+                     short_help="Face-linked structure of polyhedral cells.">
+        Builds the face-centred structure of Muigg, Hadwiger and Doleisch
+        (per face a plane, front and back links, two flags and its vertices;
+        no cells) and attaches it, with its statistics, to a shallow copy of
+        the input as field data. No cell is tetrahedralized.
+      </Documentation>
+      <InputProperty name="Input" command="SetInputConnection">
+        <ProxyGroupDomain name="groups">
+          <Group name="sources" />
+          <Group name="filters" />
+        </ProxyGroupDomain>
+        <DataTypeDomain name="input_type">
+          <DataType value="vtkUnstructuredGrid" />
+        </DataTypeDomain>
+        <Documentation>The unstructured grid (linear 3D cells and polyhedra).</Documentation>
+      </InputProperty>
+      <Hints>
+        <ShowInMenu category="FaceLinked" />
+      </Hints>
+    </SourceProxy>
+  </ProxyGroup>
+
+  <!-- The Face-Linked Volume representation. -->
+  <ProxyGroup name="representations">
+    <RepresentationProxy name="FaceLinkedVolumeRepresentation"
+                         class="vtkFaceLinkedVolumeRepresentation"
+                         processes="client|renderserver|dataserver"
+                         base_proxygroup="representations"
+                         base_proxyname="UnstructuredGridVolumeRepresentation">
+      <Documentation>
+        ParaView's unstructured-grid volume representation without its
+        tetrahedralization, rendering with vtkFaceLinkedVolumeMapper.
+      </Documentation>
+      <DoubleVectorProperty name="FaceLinkedSampleDistance"
+                            label="Face-Linked Sample Distance"
+                            command="SetSampleDistance"
+                            number_of_elements="1"
+                            default_values="0">
+        <DoubleRangeDomain name="range" min="0" />
+        <Documentation>
+          Sampling step of point scalars along each cell segment, in world
+          units; 0 means 1/500 of the grid's diagonal. Cell scalars are
+          integrated exactly and ignore it.
+        </Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="FaceLinkedMaximumCrossings"
+                         label="Face-Linked Maximum Crossings"
+                         command="SetMaximumNumberOfCrossings"
+                         number_of_elements="1"
+                         default_values="16384"
+                         panel_visibility="advanced">
+        <IntRangeDomain name="range" min="16" />
+        <Documentation>
+          Bound on the cells one ray may cross; rays that need more are drawn
+          magenta and counted.
+        </Documentation>
+      </IntVectorProperty>
+    </RepresentationProxy>
+
+    <Extension name="UnstructuredGridRepresentation">
+      <Documentation>
+        Adds "Face-Linked Volume" to the representations of unstructured grids.
+      </Documentation>
+      <RepresentationType subproxy="FaceLinkedVolumeRepresentation" text="Face-Linked Volume" />
+      <SubProxy>
+        <Proxy name="FaceLinkedVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="FaceLinkedVolumeRepresentation" />
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="Face-Linked Volume">
+            <Property name="FaceLinkedSampleDistance" />
+            <Property name="FaceLinkedMaximumCrossings" />
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+  </ProxyGroup>
+</ServerManagerConfiguration>

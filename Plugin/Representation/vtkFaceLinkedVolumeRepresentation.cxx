@@ -1,0 +1,113 @@
+#include "vtkFaceLinkedVolumeRepresentation.h"
+
+#include "vtkFaceLinkedVolumeMapper.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkMath.h"
+#include "vtkMatrix4x4.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkPVLODVolume.h"
+#include "vtkPVRenderView.h"
+#include "vtkUnstructuredGrid.h"
+
+vtkStandardNewMacro(vtkFaceLinkedVolumeRepresentation);
+
+namespace
+{
+const char* const MapperName = "Face-Linked";
+}
+
+vtkFaceLinkedVolumeRepresentation::vtkFaceLinkedVolumeRepresentation()
+  : FaceLinkedMapper(vtkFaceLinkedVolumeMapper::New())
+  , Grid(vtkUnstructuredGrid::New())
+{
+  this->AddVolumeMapper(MapperName, this->FaceLinkedMapper);
+  this->Superclass::SetActiveVolumeMapper(MapperName);
+}
+
+vtkFaceLinkedVolumeRepresentation::~vtkFaceLinkedVolumeRepresentation()
+{
+  this->FaceLinkedMapper->Delete();
+  this->Grid->Delete();
+}
+
+int vtkFaceLinkedVolumeRepresentation::RequestData(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  // Not the superclass's: its preprocessor would tetrahedralize. Keep the
+  // grid as it is (ranks without data keep an empty one).
+  vtkMath::UninitializeBounds(this->DataBounds);
+  this->Grid->Initialize();
+  if (inputVector[0]->GetNumberOfInformationObjects() == 1)
+  {
+    if (vtkUnstructuredGrid* input = vtkUnstructuredGrid::GetData(inputVector[0], 0))
+    {
+      this->Grid->ShallowCopy(input);
+      if (this->Grid->GetNumberOfCells() > 0)
+      {
+        this->Grid->GetBounds(this->DataBounds);
+      }
+    }
+  }
+  return this->vtkVolumeRepresentation::RequestData(request, inputVector, outputVector);
+}
+
+int vtkFaceLinkedVolumeRepresentation::ProcessViewRequest(
+  vtkInformationRequestKey* request, vtkInformation* inInfo, vtkInformation* outInfo)
+{
+  if (!this->vtkVolumeRepresentation::ProcessViewRequest(request, inInfo, outInfo))
+  {
+    return 0;
+  }
+  if (request == vtkPVView::REQUEST_UPDATE())
+  {
+    // Deliver the grid itself; let the view redistribute it for ordered
+    // compositing, assigning each cell on a partition boundary to one rank
+    // (so no cell is drawn twice).
+    outInfo->Set(vtkPVRenderView::NEED_ORDERED_COMPOSITING(), 1);
+    vtkPVRenderView::SetPiece(inInfo, this, this->Grid);
+    vtkPVRenderView::SetOrderedCompositingConfiguration(inInfo, this,
+      vtkPVRenderView::DATA_IS_REDISTRIBUTABLE | vtkPVRenderView::USE_DATA_FOR_LOAD_BALANCING);
+    vtkPVRenderView::SetRedistributionModeToUniquelyAssignBoundaryCells(inInfo, this);
+    vtkPVRenderView::SetRequiresDistributedRendering(inInfo, this, true);
+    vtkNew<vtkMatrix4x4> matrix;
+    this->Actor->GetMatrix(matrix);
+    vtkPVRenderView::SetGeometryBounds(inInfo, this, this->DataBounds, matrix);
+    this->Actor->SetMapper(nullptr);
+  }
+  else if (request == vtkPVView::REQUEST_RENDER())
+  {
+    // Array, association and the mapper on the actor, as the superclass
+    // does for its mappers; then this rank's delivered piece.
+    this->UpdateMapperParameters();
+    this->Actor->SetEnableLOD(0);
+    if (vtkAlgorithmOutput* piece = vtkPVRenderView::GetPieceProducer(inInfo, this))
+    {
+      this->FaceLinkedMapper->SetInputConnection(piece);
+    }
+  }
+  return 1;
+}
+
+void vtkFaceLinkedVolumeRepresentation::SetActiveVolumeMapper(const char*)
+{
+  this->Superclass::SetActiveVolumeMapper(MapperName);
+}
+
+void vtkFaceLinkedVolumeRepresentation::SetSampleDistance(double d)
+{
+  this->FaceLinkedMapper->SetSampleDistance(d);
+  this->MarkModified();
+}
+
+void vtkFaceLinkedVolumeRepresentation::SetMaximumNumberOfCrossings(int n)
+{
+  this->FaceLinkedMapper->SetMaximumNumberOfCrossings(n);
+  this->MarkModified();
+}
+
+void vtkFaceLinkedVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+}

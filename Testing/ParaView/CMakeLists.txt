@@ -1,0 +1,26 @@
+# ParaView plugin checks: pvbatch on 1 and 2 MPI ranks, each image against
+# the same baseline (the 2-rank image must match the 1-rank one).
+find_program(FACELINKED_PVBATCH pvbatch)
+find_program(FACELINKED_MPIEXEC mpiexec)
+if (FACELINKED_PVBATCH AND DEFINED FACELINKED_PLUGIN_FILE)
+  foreach (np 1 2)
+    if (np GREATER 1 AND NOT FACELINKED_MPIEXEC)
+      continue ()
+    endif ()
+    add_test(NAME paraview.plugin_np${np}
+      COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_pv_check.sh" ${np} "${FACELINKED_PLUGIN_FILE}"
+        "${CMAKE_SOURCE_DIR}/Python/facelinked/data/flange.vtu"
+        "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline/pv_flange.png"
+        "${CMAKE_CURRENT_BINARY_DIR}")
+    set_tests_properties(paraview.plugin_np${np} PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
+  endforeach ()
+endif ()
+
+# The GUI loads the plugin and offers the representation.
+find_program(FACELINKED_PARAVIEW_GUI paraview)
+if (FACELINKED_PARAVIEW_GUI AND DEFINED FACELINKED_PLUGIN_FILE)
+  add_test(NAME paraview.gui_load
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_gui_check.sh" "${FACELINKED_PLUGIN_FILE}"
+      "${CMAKE_SOURCE_DIR}/Python/facelinked/data/flange.vtu" "${CMAKE_CURRENT_BINARY_DIR}")
+  set_tests_properties(paraview.gui_load PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
+endif ()

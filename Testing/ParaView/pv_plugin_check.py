@@ -1,0 +1,64 @@
+"""Runs under pvbatch (and mpiexec -n N pvbatch): loads the FaceLinked
+plugin, checks the Face-Linked Grid filter's statistics, renders the
+embedded flange with the Face-Linked Volume representation and writes a
+screenshot.
+
+    pvbatch pv_plugin_check.py PLUGIN.so MESH.vtu OUT.png
+"""
+
+import sys
+
+from paraview.simple import (
+    ColorBy,
+    GetActiveCamera,
+    GetDisplayProperties,
+    GetColorTransferFunction,
+    GetOpacityTransferFunction,
+    LoadPlugin,
+    Render,
+    ResetCamera,
+    SaveScreenshot,
+    Show,
+    XMLUnstructuredGridReader,
+    GetRenderView,
+)
+from paraview import servermanager
+
+plugin, mesh, out = sys.argv[1:4]
+LoadPlugin(plugin, ns=globals())
+reader = XMLUnstructuredGridReader(FileName=[mesh])
+
+# The filter, and its statistics as field data.
+grid = FaceLinkedGrid(Input=reader)  # noqa: F821 (defined by the plugin)
+grid.UpdatePipeline()
+stats = grid.GetFieldDataInformation().GetArray("FaceLinked.Statistics")
+assert stats is not None, "no FaceLinked.Statistics on the filter's output"
+assert stats.GetNumberOfComponents() == 13
+# Component 0 is the number of cells; with several ranks, each rank's own.
+cells = stats.GetComponentRange(0)[1]
+print("FaceLinked.Statistics: cells (largest piece)", cells)
+assert 0 < cells <= 16785
+
+view = GetRenderView()
+view.ViewSize = [320, 240]
+view.Background = [0.1, 0.1, 0.12]
+try:
+    view.UseColorPaletteForBackground = 0
+except AttributeError:
+    pass
+display = Show(reader, view)
+display.SetRepresentationType("Face-Linked Volume")
+ColorBy(display, ("POINTS", "T"))
+lut = GetColorTransferFunction("T")
+lut.ApplyPreset("Cool to Warm", True)
+pwf = GetOpacityTransferFunction("T")
+pwf.Points = [273.0, 0.05, 0.5, 0.0, 573.0, 0.6, 0.5, 0.0]
+display.ScalarOpacityUnitDistance = 0.004
+ResetCamera(view)
+cam = GetActiveCamera()
+cam.Azimuth(30)
+cam.Elevation(30)
+Render(view)
+SaveScreenshot(out, view, ImageResolution=[320, 240])
+print("representation:", display.GetRepresentationType() if hasattr(display, "GetRepresentationType") else display.Representation)
+print("wrote", out)
