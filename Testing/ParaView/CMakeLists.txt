@@ -1,9 +1,10 @@
-# ParaView plugin checks: pvbatch on 1 and 2 MPI ranks, each image against
-# the same baseline (the 2-rank image must match the 1-rank one).
+# ParaView plugin checks: pvbatch on 1, 2 and 4 MPI ranks (the grid
+# partitioned by RedistributeDataSet), each image against the same baseline:
+# the distributed images must match the 1-rank one.
 find_program(FACELINKED_PVBATCH pvbatch)
 find_program(FACELINKED_MPIEXEC mpiexec)
 if (FACELINKED_PVBATCH AND DEFINED FACELINKED_PLUGIN_FILE)
-  foreach (np 1 2)
+  foreach (np 1 2 4)
     if (np GREATER 1 AND NOT FACELINKED_MPIEXEC)
       continue ()
     endif ()

@@ -23,6 +23,7 @@ from paraview.simple import (
     GetRenderView,
 )
 from paraview import servermanager
+from paraview.simple import RedistributeDataSet
 
 plugin, mesh, out = sys.argv[1:4]
 LoadPlugin(plugin, ns=globals())
@@ -39,6 +40,16 @@ cells = stats.GetComponentRange(0)[1]
 print("FaceLinked.Statistics: cells (largest piece)", cells)
 assert 0 < cells <= 16785
 
+# Several ranks: partition the grid for real first (RedistributeDataSet
+# duplicates the cells on partition boundaries and marks the copies as
+# ghost cells, which the mapper must not draw twice).
+ranks = servermanager.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
+shown = reader
+if ranks > 1:
+    shown = RedistributeDataSet(Input=reader)
+    shown.UpdatePipeline()
+    print("partitioned over", ranks, "ranks")
+
 view = GetRenderView()
 view.ViewSize = [320, 240]
 view.Background = [0.1, 0.1, 0.12]
@@ -46,7 +57,7 @@ try:
     view.UseColorPaletteForBackground = 0
 except AttributeError:
     pass
-display = Show(reader, view)
+display = Show(shown, view)
 display.SetRepresentationType("Face-Linked Volume")
 ColorBy(display, ("POINTS", "T"))
 lut = GetColorTransferFunction("T")
