@@ -16,6 +16,8 @@
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPiecewiseFunction.h"
+#include "vtkPlane.h"
+#include "vtkPlaneCollection.h"
 #include "vtkPointData.h"
 #include "vtkRenderer.h"
 #include "vtkSmartPointer.h"
@@ -36,7 +38,14 @@ struct vtkFaceLinkedReferenceRenderer::vtkInternals
 {
   vtkNew<vtkFaceLinkedRayTracer> RayTracer;
   vtkSmartPointer<vtkFloatArray> OpaqueDepth;
+  vtkSmartPointer<vtkPlaneCollection> ClippingPlanes;
 };
+
+void vtkFaceLinkedReferenceRenderer::SetClippingPlanes(vtkPlaneCollection* planes)
+{
+  this->Internals->ClippingPlanes = planes;
+  this->Modified();
+}
 
 void vtkFaceLinkedReferenceRenderer::SetOpaqueDepth(vtkFloatArray* depth)
 {
@@ -289,6 +298,32 @@ bool vtkFaceLinkedReferenceRenderer::Render(
   image->GetPointData()->SetScalars(rgba);
   float* out = rgba->GetPointer(0);
 
+  // Clipping planes in the volume's model frame: keep nm.x + dm >= 0
+  // (world n.(M x - p) >= 0).
+  std::vector<glm::dvec4> clipPlanes;
+  if (in.ClippingPlanes)
+  {
+    vtkMatrix4x4* mm = volume->GetMatrix();
+    for (int i = 0; i < in.ClippingPlanes->GetNumberOfItems(); ++i)
+    {
+      double n[3], p[3];
+      in.ClippingPlanes->GetItem(i)->GetNormal(n);
+      in.ClippingPlanes->GetItem(i)->GetOrigin(p);
+      glm::dvec4 plane(0.0);
+      for (int c = 0; c < 3; ++c)
+      {
+        for (int r = 0; r < 3; ++r)
+        {
+          plane[c] += mm->GetElement(r, c) * n[r];
+        }
+      }
+      for (int r = 0; r < 3; ++r)
+      {
+        plane.w += n[r] * (mm->GetElement(r, 3) - p[r]);
+      }
+      clipPlanes.push_back(plane);
+    }
+  }
   const float* depth = nullptr;
   if (in.OpaqueDepth)
   {
@@ -346,8 +381,28 @@ bool vtkFaceLinkedReferenceRenderer::Render(
           const glm::dvec3 hit = unproject(x, y, z);
           tMax = std::clamp(glm::dot(hit - nearP, dir) / glm::dot(dir, dir), 0.0, 1.0);
         }
+        double tMin = 0.0;
+        for (const glm::dvec4& plane : clipPlanes)
+        {
+          const double at0 = glm::dot(glm::dvec3(plane), nearP) + plane.w;
+          const double slope = glm::dot(glm::dvec3(plane), dir);
+          if (slope > 0.0)
+          {
+            tMin = std::max(tMin, -at0 / slope);
+          }
+          else if (slope < 0.0)
+          {
+            tMax = std::min(tMax, -at0 / slope);
+          }
+          else if (at0 < 0.0)
+          {
+            tMax = -1.0;
+          }
+        }
         segments.clear();
-        const facelinked::TraceStatus st = tracer.Trace(nearP, dir, 0.0, tMax, segments);
+        const facelinked::TraceStatus st = tMax > tMin
+          ? tracer.Trace(nearP, dir, tMin, tMax, segments)
+          : facelinked::TraceStatus::Ok;
         float* px = out + 4 * (static_cast<std::size_t>(row) * width + col);
         if (st != facelinked::TraceStatus::Ok)
         {

@@ -44,6 +44,7 @@
 
 class vtkFloatArray;
 class vtkImageData;
+class vtkPlaneCollection;
 class vtkRenderer;
 class vtkUnstructuredGrid;
 class vtkVolume;
@@ -96,6 +97,12 @@ public:
    * mapper's do at the depth buffer. Null (default) for none.
    */
   void SetOpaqueDepth(vtkFloatArray* depth);
+
+  /**
+   * Clipping planes in world coordinates, as vtkAbstractMapper's: each keeps
+   * the half-space its normal points into. Null (default) for none.
+   */
+  void SetClippingPlanes(vtkPlaneCollection* planes);
 
   /**
    * Renders the volume (its property and matrix) as seen by the renderer's

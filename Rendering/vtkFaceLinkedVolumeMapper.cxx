@@ -20,6 +20,8 @@
 #include "vtkOpenGLState.h"
 #include "vtkOpenGLVertexArrayObject.h"
 #include "vtkPiecewiseFunction.h"
+#include "vtkPlane.h"
+#include "vtkPlaneCollection.h"
 #include "vtkPointData.h"
 #include "vtkRenderer.h"
 #include "vtkShaderProgram.h"
@@ -528,6 +530,52 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
   }
   program->SetUniformMatrix3x3("uLocalToWorldLinear", linear);
+  // Clipping planes, moved from the world into the local frame in double:
+  // keep n.(x_world - p) >= 0 with x_world = A (x_local + Origin) + c.
+  {
+    float planes[6 * 4];
+    int count = 0;
+    vtkPlaneCollection* collection = this->GetClippingPlanes();
+    vtkMatrix4x4* m = vol->GetMatrix();
+    for (int i = 0; collection && i < collection->GetNumberOfItems() && count < 6; ++i)
+    {
+      vtkPlane* plane = collection->GetItem(i);
+      double n[3], p[3];
+      plane->GetNormal(n);
+      plane->GetOrigin(p);
+      double d = 0.0;
+      for (int r = 0; r < 3; ++r)
+      {
+        double worldOfOrigin = m->GetElement(r, 3);
+        for (int c = 0; c < 3; ++c)
+        {
+          worldOfOrigin += m->GetElement(r, c) * in.Structure.Origin[c];
+        }
+        d += n[r] * (worldOfOrigin - p[r]);
+      }
+      for (int c = 0; c < 3; ++c)
+      {
+        double nl = 0.0;
+        for (int r = 0; r < 3; ++r)
+        {
+          nl += m->GetElement(r, c) * n[r];
+        }
+        planes[4 * count + c] = static_cast<float>(nl);
+      }
+      planes[4 * count + 3] = static_cast<float>(d);
+      ++count;
+    }
+    if (collection && collection->GetNumberOfItems() > 6)
+    {
+      vtkWarningMacro(<< "only the first 6 of " << collection->GetNumberOfItems()
+                      << " clipping planes are used");
+    }
+    program->SetUniformi("uNumberOfClippingPlanes", count);
+    if (count > 0)
+    {
+      program->SetUniform4fv("uClippingPlanes", count, planes);
+    }
+  }
   double clip[2];
   cam->GetClippingRange(clip);
   const float clipRange[2] = { static_cast<float>(clip[0]), static_cast<float>(clip[1]) };

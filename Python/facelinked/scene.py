@@ -159,7 +159,7 @@ def default_renderer(grid, azimuth=30.0, elevation=30.0, parallel=False, zoom=1.
 
 
 def reference_image(grid, renderer, prop, width, height, array=None, association="point",
-                    max_step=0.0, volume=None, opaque_depth=None):
+                    max_step=0.0, volume=None, opaque_depth=None, clipping_planes=None):
     """Renders with vtkFaceLinkedReferenceRenderer; returns (vtkImageData
     RGBA float premultiplied, the renderer object for its counters).
     opaque_depth: a vtkFloatArray of window depths (GetZbufferData) where
@@ -167,6 +167,8 @@ def reference_image(grid, renderer, prop, width, height, array=None, association
     ref = vtkFaceLinkedReferenceRenderer()
     if opaque_depth is not None:
         ref.SetOpaqueDepth(opaque_depth)
+    if clipping_planes is not None:
+        ref.SetClippingPlanes(clipping_planes)
     ref.SetInputData(grid)
     if array:
         ref.SetScalarMode(SCALAR_MODES[association])

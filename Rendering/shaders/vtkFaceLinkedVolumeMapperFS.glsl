@@ -39,6 +39,10 @@ uniform int uMaxLoop;          // faces of the largest cell
 uniform int uMaxCrossings;     // bound on face crossings per ray
 uniform float uDiagonal;       // of the grid, local units
 uniform int uUseDepth;
+// Clipping planes (vtkAbstractMapper::AddClippingPlane) in the local frame:
+// the half-space n.x + d >= 0 is kept.
+uniform int uNumberOfClippingPlanes;
+uniform vec4 uClippingPlanes[6];
 uniform int uClampColor;   // 0: colour 0 outside the transfer function's range
 uniform int uClampOpacity; // 0: opacity 0 outside it
 
@@ -416,9 +420,9 @@ float CellValue(uint f, bool front)
   return front ? v.x : v.y;
 }
 
-// Walks one run from a boundary entry; composites the parts in [0, tFar].
-// Returns false when the ray cannot be completed (pixel marked).
-bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tFar, float tol,
+// Walks one run from a boundary entry; composites the parts in
+// [tNear, tFar]. Returns false when the ray cannot be completed (pixel marked).
+bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tNear, float tFar, float tol,
   inout int crossings, inout float tEnd, inout vec4 acc)
 {
   uint entryFace = startFace;
@@ -440,7 +444,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tF
       return false;
     }
     float tExit = max(t, exitT);
-    float a = max(t, 0.0), b = min(tExit, tFar);
+    float a = max(t, tNear), b = min(tExit, tFar);
     if (b > a)
     {
       float s0, s1;
@@ -506,6 +510,30 @@ void main()
       tFar = clamp((de - n) / (f - n), 0.0, 1.0);
     }
   }
+  // Clipping planes cut the ray's interval.
+  float tNear = 0.0;
+  for (int i = 0; i < uNumberOfClippingPlanes; ++i)
+  {
+    vec4 p = uClippingPlanes[i];
+    float at0 = dot(p.xyz, o) + p.w, slope = dot(p.xyz, v);
+    if (slope > 0.0)
+    {
+      tNear = max(tNear, -at0 / slope);
+    }
+    else if (slope < 0.0)
+    {
+      tFar = min(tFar, -at0 / slope);
+    }
+    else if (at0 < 0.0)
+    {
+      tFar = -1.0; // parallel to the plane, on the clipped side
+    }
+  }
+  if (tFar <= tNear)
+  {
+    gl_FragData[0] = vec4(0.0);
+    return;
+  }
   float tol = 1e-5 * (uDiagonal + length(o)) / length(v);
   vec4 acc = vec4(0.0);
   float tEnd = -Infinity;
@@ -531,7 +559,7 @@ void main()
     }
     prevT = entryT;
     prevFace = entryFace;
-    if (!Walk(o, v, lenScale, entryFace, entryT, tFar, tol, crossings, tEnd, acc))
+    if (!Walk(o, v, lenScale, entryFace, entryT, tNear, tFar, tol, crossings, tEnd, acc))
     {
       complete = false;
       break;

@@ -483,3 +483,43 @@ def test_egl_window_can_be_finalized_and_reused():
     out, prop, ren = default_scene(M.hex_block(2, 2, 2), "pscalar", "point")
     gpu, mapper, _ = scene.gpu_image(out, ren, prop, 32, 32, "pscalar", "point", window=win)
     assert not mapper.GetLastError() and gpu.max() > 0.2
+
+
+def test_clipping_planes():
+    """vtkAbstractMapper clipping planes cut every ray exactly, on the GPU as
+    in the reference; with constant transfer functions the alpha follows the
+    clipped chord in closed form."""
+    from vtkmodules.vtkCommonDataModel import vtkPlane, vtkPlaneCollection
+    from test_reference_render import camera_rays, constant_property
+    from fltest import box_chord
+    out = build(M.hex_block(2, 2, 2))[0].GetOutput()  # the box [0, 2]^3
+    a, unit = 0.3, 0.5
+    prop = constant_property(a, (1.0, 0.5, 0.25), unit)
+    ren = camera(vtkRenderer(), (5.0, -4.0, 3.0), (1.0, 1.0, 1.0), clip=(0.1, 50.0))
+    plane = vtkPlane()
+    plane.SetOrigin(1.2, 1.0, 1.0)
+    plane.SetNormal(1.0, 0.0, 0.0)  # keep x >= 1.2
+    planes = vtkPlaneCollection()
+    planes.AddItem(plane)
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    mapper_volume = vtkVolume()
+    mapper_volume.SetProperty(prop)
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, 64, 48, "cscalar", "cell", volume=mapper_volume,
+                                       window=win)
+    mapper.AddClippingPlane(plane)
+    win.Render()
+    gpu = scene.grab_rgb(win)
+    image, _ = scene.reference_image(out, ren, prop, 64, 48, "cscalar", "cell", clipping_planes=planes)
+    rgba = scene.rgba_to_numpy(image)
+    cpu = scene.composite_over(rgba, ren.GetBackground())
+    rmse, p999, _ = compare(gpu, cpu)
+    print(f"clipping plane: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}")
+    assert rmse < 0.006 and p999 < 0.08
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), 64, 48)
+    err = 0.0
+    for j in range(48):
+        for i in range(64):
+            L = box_chord(origins[j, i], dirs[j, i], (1.2, 0, 0), (2, 2, 2))
+            err = max(err, abs(rgba[j, i, 3] - (1 - (1 - a) ** (L / unit))))
+    assert err < 1e-5
+    assert (rgba[..., 3] > 0.05).sum() > 100  # part of the box remains
