@@ -1,6 +1,11 @@
 #include "vtkFaceLinkedVolumeRepresentation.h"
 
 #include "vtkFaceLinkedVolumeMapper.h"
+
+#include "vtkAppendFilter.h"
+#include "vtkCompositeDataIterator.h"
+#include "vtkCompositeDataSet.h"
+#include "vtkSmartPointer.h"
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
 #include "vtkMath.h"
@@ -41,13 +46,38 @@ int vtkFaceLinkedVolumeRepresentation::RequestData(
   this->Grid->Initialize();
   if (inputVector[0]->GetNumberOfInformationObjects() == 1)
   {
-    if (vtkUnstructuredGrid* input = vtkUnstructuredGrid::GetData(inputVector[0], 0))
+    vtkDataObject* input = vtkDataObject::GetData(inputVector[0], 0);
+    if (auto* grid = vtkUnstructuredGrid::SafeDownCast(input))
     {
-      this->Grid->ShallowCopy(input);
-      if (this->Grid->GetNumberOfCells() > 0)
+      this->Grid->ShallowCopy(grid);
+    }
+    else if (auto* composite = vtkCompositeDataSet::SafeDownCast(input))
+    {
+      // Multiblock input (the OpenFOAM reader's internal mesh and patches):
+      // the volume is the union of its unstructured-grid blocks; polygonal
+      // blocks (boundary patches) have no volume and are left out.
+      vtkNew<vtkAppendFilter> append;
+      append->MergePointsOn();
+      vtkSmartPointer<vtkCompositeDataIterator> it;
+      it.TakeReference(composite->NewIterator());
+      int blocks = 0;
+      for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
       {
-        this->Grid->GetBounds(this->DataBounds);
+        if (auto* block = vtkUnstructuredGrid::SafeDownCast(it->GetCurrentDataObject()))
+        {
+          append->AddInputData(block);
+          ++blocks;
+        }
       }
+      if (blocks > 0)
+      {
+        append->Update();
+        this->Grid->ShallowCopy(append->GetOutput());
+      }
+    }
+    if (this->Grid->GetNumberOfCells() > 0)
+    {
+      this->Grid->GetBounds(this->DataBounds);
     }
   }
   return this->vtkVolumeRepresentation::RequestData(request, inputVector, outputVector);

@@ -23,7 +23,7 @@ from paraview.simple import (
     GetRenderView,
 )
 from paraview import servermanager
-from paraview.simple import RedistributeDataSet
+from paraview.simple import GroupDatasets, RedistributeDataSet
 
 plugin, mesh, out = sys.argv[1:4]
 LoadPlugin(plugin, ns=globals())
@@ -44,9 +44,11 @@ assert 0 < cells <= 16785
 # duplicates the cells on partition boundaries and marks the copies as
 # ghost cells, which the mapper must not draw twice).
 ranks = servermanager.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
-shown = reader
+# A multiblock input (as the OpenFOAM reader gives) must render the same:
+# the representation takes the union of its unstructured-grid blocks.
+shown = GroupDatasets(Input=[reader])
 if ranks > 1:
-    shown = RedistributeDataSet(Input=reader)
+    shown = RedistributeDataSet(Input=shown)
     shown.UpdatePipeline()
     print("partitioned over", ranks, "ranks")
 
