@@ -53,6 +53,16 @@ if ranks > 1:
     print("partitioned over", ranks, "ranks")
 
 view = GetRenderView()
+# ParaView decides at start-up, by opening a test window on every rank,
+# whether the server ranks can render. Under Xvfb with several ranks that
+# probe fails now and then on this platform, also with no plugin loaded
+# (1 run in 10 with a bare view here); ParaView then prints "require remote
+# rendering which, however, is not available" and the render does not
+# finish. That is not what this check tests, so say so with a distinct exit
+# status (EX_TEMPFAIL) and let run_pv_check.sh start again.
+if ranks > 1 and not view.GetClientSideObject().GetRemoteRenderingAvailable():
+    print("ParaView's rendering probe failed on this start (platform); retry")
+    sys.exit(75)
 view.ViewSize = [320, 240]
 view.Background = [0.1, 0.1, 0.12]
 try:
