@@ -158,6 +158,20 @@ def default_renderer(grid, azimuth=30.0, elevation=30.0, parallel=False, zoom=1.
     return ren
 
 
+def _set_up(renderer, grid, prop, array, association, volume):
+    """Input and scalar selection shared by the GPU mapper and the CPU
+    reference (both take them the vtkVolumeMapper way); returns the volume
+    to render, a new one with prop unless one is given."""
+    renderer.SetInputData(grid)
+    if array:
+        renderer.SetScalarMode(SCALAR_MODES[association])
+        renderer.SelectScalarArray(array)
+    if volume is None:
+        volume = vtkVolume()
+        volume.SetProperty(prop)
+    return volume
+
+
 def reference_image(grid, renderer, prop, width, height, array=None, association="point",
                     max_step=0.0, volume=None, opaque_depth=None, clipping_planes=None):
     """Renders with vtkFaceLinkedReferenceRenderer; returns (vtkImageData
@@ -169,14 +183,8 @@ def reference_image(grid, renderer, prop, width, height, array=None, association
         ref.SetOpaqueDepth(opaque_depth)
     if clipping_planes is not None:
         ref.SetClippingPlanes(clipping_planes)
-    ref.SetInputData(grid)
-    if array:
-        ref.SetScalarMode(SCALAR_MODES[association])
-        ref.SelectScalarArray(array)
+    volume = _set_up(ref, grid, prop, array, association, volume)
     ref.SetMaximumStepLength(max_step)
-    if volume is None:
-        volume = vtkVolume()
-        volume.SetProperty(prop)
     image = vtkImageData()
     if not ref.Render(renderer, volume, width, height, image):
         raise RuntimeError("reference rendering failed (see the VTK error above)")
@@ -198,14 +206,8 @@ def gpu_image(grid, renderer, prop, width, height, array=None, association="poin
     if not win.HasRenderer(renderer):
         win.AddRenderer(renderer)
     mapper = vtkFaceLinkedVolumeMapper()
-    mapper.SetInputData(grid)
-    if array:
-        mapper.SetScalarMode(SCALAR_MODES[association])
-        mapper.SelectScalarArray(array)
+    volume = _set_up(mapper, grid, prop, array, association, volume)
     mapper.SetSampleDistance(sample_distance)
-    if volume is None:
-        volume = vtkVolume()
-        volume.SetProperty(prop)
     volume.SetMapper(mapper)
     renderer.AddVolume(volume)
     for p in extra_props:

@@ -148,6 +148,23 @@ def linear_field_setup():
     return prop, op, col
 
 
+def max_error_in_unit_box(img, ren, grid, tf_opacity, tf_color, near=0.0):
+    """Largest RGBA difference between img and integrate_numerically of the
+    linear field "pscalar" of grid (unit box, unit distance 0.3), pixel by
+    pixel; near > 0 starts each ray at the near plane (camera inside)."""
+    h, w = img.shape[:2]
+    origins, dirs, fwd = camera_rays(ren.GetActiveCamera(), w, h)
+    field = lambda x: M.pscalar_reference(grid, x)  # noqa: E731
+    err = 0.0
+    for j in range(h):
+        for i in range(w):
+            expect = integrate_numerically(origins[j, i], dirs[j, i], (0, 0, 0), (1, 1, 1), field,
+                                           tf_opacity, tf_color, 0.3,
+                                           t_start=near / (dirs[j, i] @ fwd))
+            err = max(err, np.abs(img[j, i] - expect).max())
+    return err
+
+
 def test_linear_point_field_matches_numerical_integration():
     """Polyhedral cells (Voronoi), a field linear in space: mean value
     coordinates reproduce it on every face, so the segment-linear model is
@@ -158,14 +175,7 @@ def test_linear_point_field_matches_numerical_integration():
     ren = box_renderer((2.5, -1.8, 1.6), (0.5, 0.5, 0.5))
     w, h = 24, 20
     img = render(out, ren, prop, w, h, "pscalar", "point")
-    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
-    field = lambda x: M.pscalar_reference(out, x)  # noqa: E731
-    err = 0.0
-    for j in range(h):
-        for i in range(w):
-            expect = integrate_numerically(origins[j, i], dirs[j, i], (0, 0, 0), (1, 1, 1),
-                                           field, op, col, 0.3)
-            err = max(err, np.abs(img[j, i] - expect).max())
+    err = max_error_in_unit_box(img, ren, out, op, col)
     print(f"max RGBA error against the numerical integration: {err:.2e}")
     assert err < 2e-4, err
 
@@ -181,14 +191,7 @@ def test_linear_field_with_the_camera_inside():
     ren.GetActiveCamera().SetViewAngle(50.0)
     w, h = 20, 16
     img = render(out, ren, prop, w, h, "pscalar", "point")
-    origins, dirs, fwd = camera_rays(ren.GetActiveCamera(), w, h)
-    field = lambda x: M.pscalar_reference(out, x)  # noqa: E731
-    err = 0.0
-    for j in range(h):
-        for i in range(w):
-            expect = integrate_numerically(origins[j, i], dirs[j, i], (0, 0, 0), (1, 1, 1), field,
-                                           op, col, 0.3, t_start=near / (dirs[j, i] @ fwd))
-            err = max(err, np.abs(img[j, i] - expect).max())
+    err = max_error_in_unit_box(img, ren, out, op, col, near=near)
     print(f"camera inside: max RGBA error {err:.2e}")
     assert err < 2e-4, err
 
