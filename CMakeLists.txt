@@ -29,6 +29,10 @@ endif ()
 option(FACELINKED_BUILD_TESTING "Build the tests" ON)
 option(FACELINKED_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FACELINKED_WRAP_PYTHON "Build the Python package 'facelinked'" ON)
+# The EGL and GPU tests skip (ctest code 125) where no EGL context can be
+# made. scripts/test.sh turns this on: there Mesa's EGL is installed, so a
+# missing context is a failure, not a reason to skip.
+option(FACELINKED_REQUIRE_EGL "Fail, rather than skip, the GPU tests when no EGL context exists" OFF)
 
 include(GNUInstallDirs)
 

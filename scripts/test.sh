@@ -20,7 +20,7 @@ bash "$here/scripts/install-deps.sh" || { echo "dependency installation failed";
 
 # Reports of an earlier run must not be counted again.
 rm -f "$here"/build/Testing/Python/junit-*.xml "$here"/build*/junit-ctest.xml
-cmake -S "$here" -B "$here/build" -G Ninja -DCMAKE_BUILD_TYPE=Release || exit 1
+cmake -S "$here" -B "$here/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFACELINKED_REQUIRE_EGL=ON || exit 1
 cmake --build "$here/build" || exit 1
 cmake --install "$here/build" > /dev/null || exit 1
 
@@ -42,7 +42,7 @@ LoadPlugin(plugin, ns=globals())
 assert \"FaceLinkedGrid\" in globals()
 print(\"loaded\", plugin)"'
 
-cmake -S "$here" -B "$here/build-sanitize" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+cmake -S "$here" -B "$here/build-sanitize" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACELINKED_REQUIRE_EGL=ON \
   -DFACELINKED_SANITIZE=ON -DFACELINKED_WRAP_PYTHON=OFF -DFACELINKED_BUILD_PARAVIEW_PLUGIN=OFF > /dev/null || exit 1
 cmake --build "$here/build-sanitize" > /dev/null || exit 1
 step "ctest under ASan+UBSan (C++ tests)" env ASAN_OPTIONS=detect_leaks=1 \

@@ -20,5 +20,7 @@ target_link_libraries(TestFaceLinkedEGLRenderWindow PRIVATE
   FaceLinked::FaceLinkedVTK VTK::RenderingOpenGL2 VTK::FiltersSources VTK::RenderingCore)
 vtk_module_autoinit(TARGETS TestFaceLinkedEGLRenderWindow MODULES VTK::RenderingOpenGL2)
 add_test(NAME gl.TestFaceLinkedEGLRenderWindow COMMAND TestFaceLinkedEGLRenderWindow)
-set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES
-  SKIP_RETURN_CODE 125 ENVIRONMENT "DISPLAY=")
+set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES ENVIRONMENT "DISPLAY=")
+if (NOT FACELINKED_REQUIRE_EGL)
+  set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES SKIP_RETURN_CODE 125)
+endif ()

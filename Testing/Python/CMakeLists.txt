@@ -11,8 +11,10 @@ foreach (file IN LISTS facelinked_pytest_files)
     WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
   set_tests_properties(python.${name} PROPERTIES
     ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data/public"
-    TIMEOUT 1800
-    SKIP_RETURN_CODE 125)
+    TIMEOUT 1800)
+  if (NOT FACELINKED_REQUIRE_EGL)
+    set_tests_properties(python.${name} PROPERTIES SKIP_RETURN_CODE 125)
+  endif ()
 endforeach ()
 
 # The mapper in an ordinary X window too (GLX on Xvfb), not only on EGL.
