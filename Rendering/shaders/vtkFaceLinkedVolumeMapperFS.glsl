@@ -430,6 +430,11 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
   float t = tStart;
   uint zeroA = NoFace, zeroB = NoFace; // faces crossed since t last advanced
   int zeroSteps = 0;
+  // The exit scalar of one segment is the entry scalar of the next (same
+  // face, same point): carried over so that each polygon interpolation runs
+  // once per crossing, not twice.
+  bool haveEntryScalar = false;
+  float entryScalar = 0.0;
   while (true)
   {
     if (++crossings > uMaxCrossings)
@@ -450,8 +455,10 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
       float s0, s1;
       if (uPointScalars == 1)
       {
-        float fa = FaceScalar(entryFace, o + t * v);
+        float fa = haveEntryScalar ? entryScalar : FaceScalar(entryFace, o + t * v);
         float fb = FaceScalar(exitFace, o + tExit * v);
+        entryScalar = fb;
+        haveEntryScalar = true;
         float span = tExit - t;
         s0 = span > 0.0 ? mix(fa, fb, (a - t) / span) : fa;
         s1 = span > 0.0 ? mix(fa, fb, (b - t) / span) : fb;
@@ -461,6 +468,10 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
         s0 = s1 = CellValue(entryFace, entrySide);
       }
       AddSegment(acc, s0, s1, (b - a) * lenScale);
+    }
+    else
+    {
+      haveEntryScalar = false;
     }
     if (tExit > t + tol)
     {
@@ -479,6 +490,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
       {
         tExit += 8.0 * tol;
         zeroSteps = 0;
+        haveEntryScalar = false; // the next entry point moved
       }
     }
     t = tExit;
