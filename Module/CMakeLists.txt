@@ -4,7 +4,8 @@ add_library(FaceLinkedCore OBJECT
   FaceLinkedStructure.cxx
   FaceLinkedTraversal.cxx
   FaceLinkedGPULayout.cxx
-  EmissionAbsorption.cxx)
+  EmissionAbsorption.cxx
+  PreIntegration.cxx)
 target_include_directories(FaceLinkedCore PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 if (TARGET glm::glm)
   target_link_libraries(FaceLinkedCore PUBLIC glm::glm)

@@ -2,6 +2,7 @@
 #include "FaceLinkedGPULayout.h"
 
 #include "FaceLinkedTraversal.h"
+#include "PolygonGeometry.h"
 
 #include <glm/geometric.hpp>
 
@@ -111,6 +112,16 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
       static_cast<std::uint32_t>(out.VertexIds.size()) };
     if (need[f])
     {
+      // The winding bit: 3D mean value coordinates orient each face's fan
+      // triangles away from the cell, which needs the stored winding's sense
+      // relative to the plane (Newell, not one triangle: see
+      // MeanValueCoordinates3D.h).
+      std::vector<glm::dvec3> poly;
+      tracer.FacePolygon(static_cast<FaceId>(f), poly);
+      if (glm::dot(NewellNormal(poly.data(), poly.size()), glm::dvec3(p)) > 0.0)
+      {
+        out.Topology[f].Flags |= GPUWindingAlongNormal;
+      }
       for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
       {
         out.VertexIds.push_back(pointIndex(s.VertexIds[k]));

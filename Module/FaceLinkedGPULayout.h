@@ -8,7 +8,10 @@
 //   uFacePlanes    RGBA32F   (n.x, n.y, n.z, d)     plane towards the front cell
 //   uFaceTopology  RGBA32UI  (front link, back link, flags, first vertex)
 //                  back link 0xFFFFFFFF on boundary faces; flags as in
-//                  FlagBits; the face's vertex ids are uVertexIds[first ..
+//                  FlagBits, plus GPUWindingAlongNormal (bit 4) on faces
+//                  uploaded with their polygon whose stored vertex order
+//                  winds counter-clockwise about the plane normal; the
+//                  face's vertex ids are uVertexIds[first ..
 //                  first of f+1): the record array has one sentinel record
 //                  at index F holding the end offset.
 // Per vertex reference (4 bytes) and per point (16 bytes), for the polygon
@@ -58,6 +61,9 @@ struct GPUBVHNode
   float LoX, LoY, LoZ, First;
   float HiX, HiY, HiZ, Count;
 };
+
+/// Topology flag bit beyond FlagBits (see the layout above).
+inline constexpr std::uint32_t GPUWindingAlongNormal = 1u << 4;
 
 static_assert(sizeof(GPUFacePlane) == 16, "one RGBA32F texel");
 static_assert(sizeof(GPUFaceTopology) == 16, "one RGBA32UI texel");

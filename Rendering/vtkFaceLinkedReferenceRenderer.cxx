@@ -2,8 +2,12 @@
 
 #include "EmissionAbsorption.h"
 #include "FaceLinkedTraversal.h"
+#include "MeanValueCoordinates3D.h"
 #include "PolygonGeometry.h"
+#include "PreIntegration.h"
+#include "RenderModes.h"
 #include "vtkFaceLinkedRayTracer.h"
+#include "vtkFaceLinkedTransferFunction.h"
 
 #include "vtkAbstractMapper.h"
 #include "vtkCamera.h"
@@ -55,106 +59,6 @@ void vtkFaceLinkedReferenceRenderer::SetOpaqueDepth(vtkFloatArray* depth)
 
 namespace
 {
-
-// Samples the VTK transfer functions into the core's form. Piecewise-linear
-// RGB colour and opacity with default midpoint/sharpness are copied node for
-// node (exact); anything else is tabulated densely.
-facelinked::TransferFunction ConvertTransferFunction(vtkVolumeProperty* prop)
-{
-  facelinked::TransferFunction tf;
-  vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
-  bool opacityLinear = true;
-  double node[6];
-  for (int i = 0; i < opacity->GetSize(); ++i)
-  {
-    opacity->GetNodeValue(i, node);
-    opacityLinear = opacityLinear && node[2] == 0.5 && node[3] == 0.0;
-  }
-  if (opacityLinear)
-  {
-    for (int i = 0; i < opacity->GetSize(); ++i)
-    {
-      opacity->GetNodeValue(i, node);
-      tf.OpacityX.push_back(node[0]);
-      tf.OpacityY.push_back(node[1]);
-    }
-  }
-  else
-  {
-    double range[2];
-    opacity->GetRange(range);
-    const int n = 4096;
-    std::vector<double> table(n);
-    opacity->GetTable(range[0], range[1], n, table.data());
-    for (int i = 0; i < n; ++i)
-    {
-      tf.OpacityX.push_back(range[0] + (range[1] - range[0]) * i / (n - 1));
-      tf.OpacityY.push_back(table[i]);
-    }
-  }
-
-  tf.ClampOpacity = opacity->GetClamping() != 0;
-  if (prop->GetColorChannels(0) == 1)
-  {
-    vtkPiecewiseFunction* gray = prop->GetGrayTransferFunction(0);
-    tf.ClampColor = gray->GetClamping() != 0;
-    bool linear = true;
-    for (int i = 0; i < gray->GetSize(); ++i)
-    {
-      gray->GetNodeValue(i, node);
-      linear = linear && node[2] == 0.5 && node[3] == 0.0;
-      tf.ColorX.push_back(node[0]);
-      tf.ColorY.emplace_back(node[1]);
-    }
-    if (!linear && gray->GetSize() > 1)
-    {
-      const int n = 4096;
-      double range[2];
-      gray->GetRange(range);
-      std::vector<double> table(n);
-      gray->GetTable(range[0], range[1], n, table.data());
-      tf.TableLo = range[0];
-      tf.TableHi = range[1];
-      for (int i = 0; i < n; ++i)
-      {
-        tf.ColorTable.emplace_back(table[i]);
-      }
-    }
-  }
-  else
-  {
-    vtkColorTransferFunction* color = prop->GetRGBTransferFunction(0);
-    tf.ClampColor = color->GetClamping() != 0;
-    bool linear = color->GetColorSpace() == VTK_CTF_RGB;
-    for (int i = 0; i < color->GetSize(); ++i)
-    {
-      color->GetNodeValue(i, node);
-      linear = linear && node[4] == 0.5 && node[5] == 0.0;
-    }
-    for (int i = 0; i < color->GetSize(); ++i)
-    {
-      color->GetNodeValue(i, node);
-      tf.ColorX.push_back(node[0]);
-      tf.ColorY.emplace_back(node[1], node[2], node[3]);
-    }
-    if (!linear && color->GetSize() > 1)
-    {
-      const int n = 4096;
-      double range[2];
-      color->GetRange(range);
-      std::vector<double> table(3 * n);
-      color->GetTable(range[0], range[1], n, table.data());
-      tf.TableLo = range[0];
-      tf.TableHi = range[1];
-      for (int i = 0; i < n; ++i)
-      {
-        tf.ColorTable.emplace_back(table[3 * i], table[3 * i + 1], table[3 * i + 2]);
-      }
-    }
-  }
-  tf.Finalize();
-  return tf;
-}
 
 // The array the scalar mode selects, and whether it lives on points.
 vtkDataArray* SelectScalars(vtkUnstructuredGrid* grid, int mode, const std::string& name, bool& onPoints)
@@ -248,10 +152,25 @@ bool vtkFaceLinkedReferenceRenderer::Render(
   const facelinked::FaceLinkedStructure& S = tracer.Structure();
 
   vtkVolumeProperty* prop = volume->GetProperty();
-  const facelinked::TransferFunction tf = ConvertTransferFunction(prop);
+  const facelinked::TransferFunction tf = vtkFaceLinkedConvertTransferFunction(prop);
   const double unitDistance = prop->GetScalarOpacityUnitDistance(0);
+  // The step is in world units; the tracer's diagonal is in model units.
   const double maxStep =
-    this->MaximumStepLength > 0.0 ? this->MaximumStepLength : tracer.Diagonal() / 1000.0;
+    this->SampleDistance > 0.0 ? this->SampleDistance : tracer.Diagonal() / 1000.0;
+  std::string modeWarning;
+  const facelinked::InterpolationMode mode =
+    facelinked::ResolveInterpolation(this->InterpolationMode, onPoints, modeWarning);
+  if (!modeWarning.empty())
+  {
+    vtkWarningMacro(<< modeWarning);
+  }
+  this->LastInterpolationMode = mode;
+  const bool preIntegrated = this->IntegrationMode == facelinked::IntegrationPreIntegrated;
+  facelinked::OpticalNodes nodes;
+  if (preIntegrated)
+  {
+    nodes = facelinked::BuildOpticalNodes(tf, unitDistance);
+  }
   const vtkIdType expected = onPoints ? input->GetNumberOfPoints() : input->GetNumberOfCells();
   if (scalars->GetNumberOfTuples() != expected)
   {
@@ -357,6 +276,54 @@ bool vtkFaceLinkedReferenceRenderer::Render(
       }
       return v;
     };
+    // MeanValue: the cell's triangles (walked once per segment), the scalar
+    // by Ju et al.'s coordinates at the midpoints of n equal steps; Sampled
+    // composites those as constant steps, PreIntegrated the linear pieces
+    // between consecutive midpoints (constant over the half steps at the
+    // ends, so that no sample lies on a face).
+    facelinked::CellTriangles cellTris;
+    std::vector<glm::dvec4> mvcScratch;
+    std::vector<double> samples;
+    auto localPoint = [&](std::int64_t id) { return tracer.LocalPoint(id); };
+    auto AddMeanValueSegment = [&](facelinked::Compositor& comp, const facelinked::RaySegment& seg,
+                                 const glm::dvec3& o, const glm::dvec3& dir, double segLength,
+                                 double step)
+    {
+      if (!(segLength > 0.0))
+      {
+        return;
+      }
+      const facelinked::Side side = S.FrontCell[seg.EntryFace] == seg.Cell
+        ? facelinked::Side::Front
+        : facelinked::Side::Back;
+      facelinked::GatherCellTriangles(S, seg.EntryFace, side, localPoint, values,
+        static_cast<std::size_t>(tracer.MaxFacesPerCell()), cellTris);
+      const int n = std::max(1, static_cast<int>(std::ceil(segLength / step)));
+      const double h = segLength / n;
+      samples.resize(static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i)
+      {
+        const double tt = seg.TEnter + (seg.TExit - seg.TEnter) * (i + 0.5) / n;
+        samples[static_cast<std::size_t>(i)] =
+          facelinked::MeanValueInterpolate(cellTris, o + tt * dir, mvcScratch);
+      }
+      if (!preIntegrated)
+      {
+        for (int i = 0; i < n; ++i)
+        {
+          const double v = samples[static_cast<std::size_t>(i)];
+          comp.Add(tf.Color(v), tf.Opacity(v), h, unitDistance);
+        }
+        return;
+      }
+      facelinked::AddSegmentPreIntegrated(comp, nodes, samples.front(), samples.front(), 0.5 * h);
+      for (int i = 0; i + 1 < n; ++i)
+      {
+        facelinked::AddSegmentPreIntegrated(
+          comp, nodes, samples[static_cast<std::size_t>(i)], samples[static_cast<std::size_t>(i) + 1], h);
+      }
+      facelinked::AddSegmentPreIntegrated(comp, nodes, samples.back(), samples.back(), 0.5 * h);
+    };
     for (int row = nextRow++; row < height; row = nextRow++)
     {
       for (int col = 0; col < width; ++col)
@@ -418,24 +385,39 @@ bool vtkFaceLinkedReferenceRenderer::Render(
         const glm::dvec3 o = nearP - S.Origin;
         for (const facelinked::RaySegment& seg : segments)
         {
-          double s0, s1;
-          if (onPoints)
+          const double segLength = (seg.TExit - seg.TEnter) * len;
+          if (mode == facelinked::InterpolationMeanValue)
           {
-            // Values where the ray crosses the faces, then linear along the
-            // segment to its (possibly clipped) ends.
-            const double fa = faceValue(seg.EntryFace, o + seg.TEntryFace * dir);
-            const double fb = faceValue(seg.ExitFace, o + seg.TExitFace * dir);
-            const double span = seg.TExitFace - seg.TEntryFace;
-            auto at = [&](double tt)
-            { return span > 0.0 ? fa + (fb - fa) * (tt - seg.TEntryFace) / span : fa; };
-            s0 = at(seg.TEnter);
-            s1 = at(seg.TExit);
+            AddMeanValueSegment(comp, seg, o, dir, segLength, maxStep);
           }
           else
           {
-            s0 = s1 = values[static_cast<std::size_t>(seg.Cell)];
+            double s0, s1;
+            if (mode == facelinked::InterpolationSegmentLinear)
+            {
+              // Values where the ray crosses the faces, then linear along
+              // the segment to its (possibly clipped) ends.
+              const double fa = faceValue(seg.EntryFace, o + seg.TEntryFace * dir);
+              const double fb = faceValue(seg.ExitFace, o + seg.TExitFace * dir);
+              const double span = seg.TExitFace - seg.TEntryFace;
+              auto at = [&](double tt)
+              { return span > 0.0 ? fa + (fb - fa) * (tt - seg.TEntryFace) / span : fa; };
+              s0 = at(seg.TEnter);
+              s1 = at(seg.TExit);
+            }
+            else
+            {
+              s0 = s1 = values[static_cast<std::size_t>(seg.Cell)];
+            }
+            if (preIntegrated)
+            {
+              facelinked::AddSegmentPreIntegrated(comp, nodes, s0, s1, segLength);
+            }
+            else
+            {
+              comp.AddSegment(tf, s0, s1, segLength, unitDistance, maxStep);
+            }
           }
-          comp.AddSegment(tf, s0, s1, (seg.TExit - seg.TEnter) * len, unitDistance, maxStep);
           if (comp.Alpha > 1.0 - 1e-6)
           {
             break;
@@ -475,7 +457,11 @@ void vtkFaceLinkedReferenceRenderer::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "ScalarMode: " << this->ScalarMode << "\n";
   os << indent << "ArrayName: " << this->ArrayName << "\n";
-  os << indent << "MaximumStepLength: " << this->MaximumStepLength << "\n";
+  os << indent << "InterpolationMode: " << facelinked::InterpolationModeName(this->InterpolationMode)
+     << "\n";
+  os << indent << "IntegrationMode: " << facelinked::IntegrationModeName(this->IntegrationMode)
+     << "\n";
+  os << indent << "SampleDistance: " << this->SampleDistance << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "NumberOfIncompleteRays: " << this->NumberOfIncompleteRays << "\n";
 }

@@ -14,14 +14,21 @@
  * alpha = 1 - (1 - a)^(L/u). Colours are composited front to back with
  * premultiplied alpha; shading and gradient opacity are not applied.
  *
- * Scalars: point scalars are interpolated on the entry and exit faces of each
- * cell segment with mean value coordinates (barycentric on triangles) and
- * vary linearly along the segment; cell scalars are constant per cell.
+ * Interpolation and integration modes (RenderModes.h), as on
+ * vtkFaceLinkedVolumeMapper: CellConstant (cell scalars, exact),
+ * SegmentLinear (point scalars by mean value coordinates on the entry and
+ * exit faces, linear along the segment) and MeanValue (Ju et al.'s 3D mean
+ * value coordinates inside the cell, sampled every SampleDistance);
+ * PreIntegrated (partial pre-integration, PreIntegration.h) or Sampled.
+ * Automatic (default) is CellConstant for cell scalars and SegmentLinear
+ * for point scalars. Sampled SegmentLinear cuts each segment at the transfer
+ * functions' nodes and takes midpoint steps of at most SampleDistance
+ * (EmissionAbsorption.h); Sampled MeanValue takes plain midpoint steps.
  * Component 0 of the selected array is used.
  *
- * Integration: each segment is cut at the transfer functions' nodes and each
- * piece is integrated by the midpoint rule with steps of at most
- * MaximumStepLength (exact for cell scalars); see EmissionAbsorption.h.
+ * The converged reference of the benchmark is MeanValue + Sampled with the
+ * step halved until the image changes by less than a tolerance
+ * (facelinked.scene.converged_reference).
  *
  * Rays run from the near to the far clipping plane of the camera, so a camera
  * inside the volume sees the cells in front of it. The volume's matrix
@@ -75,11 +82,37 @@ public:
 
   ///@{
   /**
-   * Longest integration step in world units; 0 (default) means 1/1000 of the
-   * grid's diagonal.
+   * Interpolation of the scalar inside cells (RenderModes.h): Automatic (0,
+   * default), CellConstant (1), SegmentLinear (2), MeanValue (3). A mode the
+   * active scalars cannot serve falls back to Automatic with a warning.
    */
-  vtkSetClampMacro(MaximumStepLength, double, 0.0, VTK_DOUBLE_MAX);
-  vtkGetMacro(MaximumStepLength, double);
+  vtkSetClampMacro(InterpolationMode, int, 0, 3);
+  vtkGetMacro(InterpolationMode, int);
+  void SetInterpolationModeToAutomatic() { this->SetInterpolationMode(0); }
+  void SetInterpolationModeToCellConstant() { this->SetInterpolationMode(1); }
+  void SetInterpolationModeToSegmentLinear() { this->SetInterpolationMode(2); }
+  void SetInterpolationModeToMeanValue() { this->SetInterpolationMode(3); }
+  /// The mode the last Render used (Automatic resolved).
+  vtkGetMacro(LastInterpolationMode, int);
+  ///@}
+
+  ///@{
+  /**
+   * Integration along segments: PreIntegrated (0, default) or Sampled (1).
+   */
+  vtkSetClampMacro(IntegrationMode, int, 0, 1);
+  vtkGetMacro(IntegrationMode, int);
+  void SetIntegrationModeToPreIntegrated() { this->SetIntegrationMode(0); }
+  void SetIntegrationModeToSampled() { this->SetIntegrationMode(1); }
+  ///@}
+
+  ///@{
+  /**
+   * Step of the sampled integration and of mean value sampling, in world
+   * units; 0 (default) means 1/1000 of the grid's diagonal.
+   */
+  vtkSetClampMacro(SampleDistance, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(SampleDistance, double);
   ///@}
 
   ///@{
@@ -126,7 +159,10 @@ protected:
 
   int ScalarMode = 0;
   std::string ArrayName;
-  double MaximumStepLength = 0.0;
+  int InterpolationMode = 0;
+  int LastInterpolationMode = 0;
+  int IntegrationMode = 0;
+  double SampleDistance = 0.0;
   int NumberOfThreads = 0;
   vtkIdType NumberOfIncompleteRays = 0;
   vtkIdType NumberOfSegments = 0;

@@ -2,7 +2,10 @@
 
 #include "FaceLinkedGPULayout.h"
 #include "FaceLinkedTraversal.h"
+#include "PreIntegration.h"
+#include "RenderModes.h"
 #include "vtkFaceLinkedStructureArrays.h"
+#include "vtkFaceLinkedTransferFunction.h"
 #include "vtkFaceLinkedVolumeMapperFS.h"
 
 #include "vtkCamera.h"
@@ -125,6 +128,15 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkMTimeType TransferTime = 0;
   vtkVolumeProperty* TransferFor = nullptr;
   vtkNew<vtkTextureObject> TransferTexture;
+  GPUBuffer OpacityPrefix; ///< per table entry: entries so far with opacity > 0
+  // Pre-integration: the psi table (fixed) and the transfer function's
+  // (colour, extinction) nodes, built only when a render pre-integrates.
+  vtkNew<vtkTextureObject> PsiTexture;
+  bool PsiOnGPU = false;
+  GPUBuffer OpticalX, OpticalY;
+  facelinked::OpticalNodes Optical;
+  vtkMTimeType OpticalTime = 0;
+  vtkVolumeProperty* OpticalFor = nullptr;
   double Range[2] = { 0.0, 1.0 };
   bool ClampColor = true, ClampOpacity = true;
   // Opaque depth, blitted into a framebuffer of our own.
@@ -158,11 +170,14 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
 {
   vtkInternals& in = *this->Internals;
   for (GPUBuffer* b : { &in.Planes, &in.Topology, &in.VertexIds, &in.BVHNodes, &in.BVHFaces,
-         &in.PointBuffer, &in.CellValues })
+         &in.PointBuffer, &in.CellValues, &in.OpacityPrefix, &in.OpticalX, &in.OpticalY })
   {
     b->Release(w);
   }
   in.TransferTexture->ReleaseGraphicsResources(w);
+  in.PsiTexture->ReleaseGraphicsResources(w);
+  in.PsiOnGPU = false;
+  in.OpticalFor = nullptr;
   in.DepthTexture->ReleaseGraphicsResources(w);
   in.DepthColor->ReleaseGraphicsResources(w);
   in.DepthFBO->ReleaseGraphicsResources(w);
@@ -218,6 +233,16 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   const bool pointScalars = cellFlag == 0;
+  std::string modeWarning;
+  const facelinked::InterpolationMode mode =
+    facelinked::ResolveInterpolation(this->InterpolationMode, pointScalars, modeWarning);
+  if (!modeWarning.empty() && this->LastInterpolationMode != mode)
+  {
+    vtkWarningMacro(<< modeWarning);
+  }
+  this->LastInterpolationMode = mode;
+  const bool preIntegrated = this->IntegrationMode == facelinked::IntegrationPreIntegrated &&
+    mode != facelinked::InterpolationCellConstant;
 
   // 1. The structure and its GPU copy: only when the input or the scalars'
   // association changed.
@@ -386,12 +411,76 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       fail("cannot create the transfer-function texture");
       return;
     }
+    // Prefix counts of visible entries: a scalar range is transparent when
+    // the count does not change across it (the shader's Transparent()).
+    std::vector<float> prefix(static_cast<std::size_t>(n));
+    float visible = 0.0f;
+    for (int i = 0; i < n; ++i)
+    {
+      visible += a[i] > 0.0 ? 1.0f : 0.0f;
+      prefix[static_cast<std::size_t>(i)] = visible;
+    }
+    std::string err;
+    if (!in.OpacityPrefix.Upload(rw, prefix, 1, VTK_FLOAT, GL_R32F, err, "opacity prefix", 0))
+    {
+      fail(err);
+      return;
+    }
     in.TransferFor = prop;
     in.TransferTime = std::max({ prop->GetMTime(), colorTime, opacity->GetMTime() });
   }
+  // Pre-integration: the psi table once, the nodes when the functions change.
+  const vtkMTimeType transferTime = std::max({ prop->GetMTime(), colorTime, opacity->GetMTime() });
+  if (preIntegrated && !in.PsiOnGPU)
+  {
+    const int psiSize = 512;
+    const std::vector<float> psi = facelinked::PsiTable(psiSize);
+    in.PsiTexture->SetContext(rw);
+    in.PsiTexture->SetWrapS(vtkTextureObject::ClampToEdge);
+    in.PsiTexture->SetWrapT(vtkTextureObject::ClampToEdge);
+    in.PsiTexture->SetMinificationFilter(vtkTextureObject::Linear);
+    in.PsiTexture->SetMagnificationFilter(vtkTextureObject::Linear);
+    in.PsiTexture->SetInternalFormat(GL_R32F);
+    if (!in.PsiTexture->Create2DFromRaw(psiSize, psiSize, 1, VTK_FLOAT, const_cast<float*>(psi.data())))
+    {
+      fail("cannot create the pre-integration table");
+      return;
+    }
+    in.PsiOnGPU = true;
+  }
+  if (preIntegrated && (in.OpticalFor != prop || in.OpticalTime < transferTime))
+  {
+    in.Optical = facelinked::BuildOpticalNodes(
+      vtkFaceLinkedConvertTransferFunction(prop), prop->GetScalarOpacityUnitDistance(0));
+    std::vector<float> xs, ys;
+    for (std::size_t i = 0; i < in.Optical.X.size(); ++i)
+    {
+      xs.push_back(static_cast<float>(in.Optical.X[i]));
+      for (int c = 0; c < 4; ++c)
+      {
+        ys.push_back(static_cast<float>(in.Optical.Y[i][c]));
+      }
+    }
+    std::string err;
+    if (!in.OpticalX.Upload(rw, xs, 1, VTK_FLOAT, GL_R32F, err, "pre-integration nodes", 0) ||
+      !in.OpticalY.Upload(rw, ys, 4, VTK_FLOAT, GL_RGBA32F, err, "pre-integration nodes", 0))
+    {
+      fail(err);
+      return;
+    }
+    in.OpticalFor = prop;
+    in.OpticalTime = transferTime;
+  }
   in.GridBytes = in.Planes.Bytes + in.Topology.Bytes + in.VertexIds.Bytes + in.BVHNodes.Bytes +
     in.BVHFaces.Bytes + in.PointBuffer.Bytes + in.CellValues.Bytes;
-  this->GPUMemoryBytes = static_cast<vtkIdType>(in.GridBytes) + 16 * this->TransferFunctionSize;
+  this->GPUMemoryBytes = static_cast<vtkIdType>(in.GridBytes) + 16 * this->TransferFunctionSize +
+    static_cast<vtkIdType>(in.OpacityPrefix.Bytes);
+  this->NumberOfPreIntegrationNodes = preIntegrated ? static_cast<int>(in.Optical.X.size()) : 0;
+  if (preIntegrated)
+  {
+    this->GPUMemoryBytes += static_cast<vtkIdType>(
+      4 * 512 * 512 + in.OpticalX.Bytes + in.OpticalY.Bytes);
+  }
 
   // 4. The opaque geometry's depth, so rays stop at it.
   int width = 0, height = 0, x0 = 0, y0 = 0;
@@ -591,11 +680,30 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     { "uFaceTopology", in.Topology.Texture }, { "uVertexIds", in.VertexIds.Texture },
     { "uPoints", in.PointBuffer.Texture }, { "uFaceCellValues", in.CellValues.Texture },
     { "uBVHNodes", in.BVHNodes.Texture }, { "uBVHFaces", in.BVHFaces.Texture },
-    { "uTransferFunction", in.TransferTexture }, { "uOpaqueDepth", in.DepthTexture } };
+    { "uTransferFunction", in.TransferTexture }, { "uOpaqueDepth", in.DepthTexture },
+    { "uOpacityPrefix", in.OpacityPrefix.Texture },
+    // Without pre-integration the samplers still need a valid texture: any
+    // bound one serves, they are not read.
+    { "uPsiTable", preIntegrated ? in.PsiTexture.GetPointer() : in.TransferTexture.GetPointer() },
+    { "uOpticalX", preIntegrated ? in.OpticalX.Texture.GetPointer() : in.OpacityPrefix.Texture.GetPointer() },
+    { "uOpticalY", preIntegrated ? in.OpticalY.Texture.GetPointer() : in.Planes.Texture.GetPointer() } };
   for (const Binding& b : bindings)
   {
     b.Texture->Activate();
     program->SetUniformi(b.Name, b.Texture->GetTextureUnit());
+  }
+  program->SetUniformi("uInterpolation", static_cast<int>(mode));
+  program->SetUniformi("uPreIntegrated", preIntegrated ? 1 : 0);
+  program->SetUniformi("uSkipTransparent", this->SkipTransparentCells ? 1 : 0);
+  if (preIntegrated)
+  {
+    program->SetUniformi("uOpticalCount", static_cast<int>(in.Optical.X.size()));
+    const float below[4] = { float(in.Optical.Below[0]), float(in.Optical.Below[1]),
+      float(in.Optical.Below[2]), float(in.Optical.Below[3]) };
+    const float above[4] = { float(in.Optical.Above[0]), float(in.Optical.Above[1]),
+      float(in.Optical.Above[2]), float(in.Optical.Above[3]) };
+    program->SetUniform4f("uOpticalBelow", below);
+    program->SetUniform4f("uOpticalAbove", above);
   }
   const float range[2] = { static_cast<float>(in.Range[0]), static_cast<float>(in.Range[1]) };
   program->SetUniform2f("uScalarRange", range);
@@ -606,7 +714,6 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const double scale = std::cbrt(std::abs(vol->GetMatrix()->Determinant()));
   const double sample = this->SampleDistance > 0.0 ? this->SampleDistance : diag * scale / 500.0;
   program->SetUniformf("uSampleDistance", static_cast<float>(sample));
-  program->SetUniformi("uPointScalars", in.PointScalars ? 1 : 0);
   program->SetUniformi("uMaxLoop", static_cast<int>(in.Packed.MaxFacesPerCell) + 1);
   program->SetUniformi("uMaxCrossings",
     static_cast<int>(std::min<std::size_t>(2 * in.Structure.NumberOfFaces() + 64,
@@ -685,7 +792,12 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
+  os << indent << "InterpolationMode: " << facelinked::InterpolationModeName(this->InterpolationMode)
+     << "\n";
+  os << indent << "IntegrationMode: " << facelinked::IntegrationModeName(this->IntegrationMode)
+     << "\n";
   os << indent << "SampleDistance: " << this->SampleDistance << "\n";
+  os << indent << "SkipTransparentCells: " << this->SkipTransparentCells << "\n";
   os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
   os << indent << "GPUMemoryBytes: " << this->GPUMemoryBytes << "\n";
   os << indent << "LastError: " << this->LastError << "\n";

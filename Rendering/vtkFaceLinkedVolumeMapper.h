@@ -19,11 +19,24 @@
  * perspective projection, the volume's matrix, several volumes.
  *
  * Rays that leave a non-convex mesh and enter it again are followed through
- * every entry (a BVH over the boundary faces). Point scalars vary linearly
- * along each cell segment between their values on the entry and exit faces
- * (mean value coordinates) and are sampled every SampleDistance; cell
- * scalars are integrated exactly per segment. The transfer functions are
- * tabulated (TransferFunctionSize entries) over their node range.
+ * every entry (a BVH over the boundary faces).
+ *
+ * Interpolation and integration modes (Module/RenderModes.h; the README's
+ * benchmark compares them): CellConstant for cell scalars (exact per
+ * segment), SegmentLinear for point scalars (values on the entry and exit
+ * faces by polygon mean value coordinates, linear along the segment) and
+ * MeanValue (Ju et al.'s 3D mean value coordinates inside the cell, the
+ * paper's choice, sampled every SampleDistance); each segment PreIntegrated
+ * (partial pre-integration, Module/PreIntegration.h: exact for a linear
+ * scalar) or Sampled every SampleDistance. Automatic interpolation (default)
+ * follows the active array's association. Only what the mode reads is
+ * uploaded: cell scalars need no polygons except where a face needs a
+ * polygon test. Segments (SegmentLinear) and convex cells (MeanValue) whose
+ * scalar range the opacity function maps to zero are skipped without
+ * sampling (SkipTransparentCells). The transfer functions are tabulated
+ * (TransferFunctionSize entries) over their node range for sampling, and
+ * approximated by piecewise-linear colour and extinction nodes for
+ * pre-integration.
  *
  * Rays the shader cannot complete (bounded steps) are drawn magenta and
  * counted (GetNumberOfIncompleteRays), never silently black.
@@ -56,11 +69,50 @@ public:
 
   ///@{
   /**
-   * Sampling step along cell segments for point scalars, in world units;
-   * 0 (default) means 1/500 of the grid's diagonal.
+   * Interpolation of the scalar inside cells: Automatic (0, default:
+   * CellConstant for cell scalars, SegmentLinear for point scalars),
+   * CellConstant (1), SegmentLinear (2), MeanValue (3). A mode the active
+   * scalars cannot serve falls back to Automatic with a warning.
+   */
+  vtkSetClampMacro(InterpolationMode, int, 0, 3);
+  vtkGetMacro(InterpolationMode, int);
+  void SetInterpolationModeToAutomatic() { this->SetInterpolationMode(0); }
+  void SetInterpolationModeToCellConstant() { this->SetInterpolationMode(1); }
+  void SetInterpolationModeToSegmentLinear() { this->SetInterpolationMode(2); }
+  void SetInterpolationModeToMeanValue() { this->SetInterpolationMode(3); }
+  /// The mode the last render used (Automatic resolved).
+  vtkGetMacro(LastInterpolationMode, int);
+  ///@}
+
+  ///@{
+  /**
+   * Integration along segments: PreIntegrated (0, default) or Sampled (1).
+   */
+  vtkSetClampMacro(IntegrationMode, int, 0, 1);
+  vtkGetMacro(IntegrationMode, int);
+  void SetIntegrationModeToPreIntegrated() { this->SetIntegrationMode(0); }
+  void SetIntegrationModeToSampled() { this->SetIntegrationMode(1); }
+  ///@}
+
+  ///@{
+  /**
+   * Sampling step in world units, for Sampled integration and for MeanValue
+   * interpolation; 0 (default) means 1/500 of the grid's diagonal. At most
+   * 512 steps are taken per cell segment.
    */
   vtkSetClampMacro(SampleDistance, double, 0.0, VTK_DOUBLE_MAX);
   vtkGetMacro(SampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Skip the sampling of segments and convex cells whose scalar range the
+   * opacity transfer function maps to zero (default on). Off only to
+   * measure what it saves.
+   */
+  vtkSetMacro(SkipTransparentCells, bool);
+  vtkGetMacro(SkipTransparentCells, bool);
+  vtkBooleanMacro(SkipTransparentCells, bool);
   ///@}
 
   ///@{
@@ -104,12 +156,20 @@ public:
   ///@}
 
   /**
-   * Bytes on the GPU for the current input (all buffers and the transfer
-   * function table), and the grid's buffers per face (without the table).
+   * Bytes on the GPU for the current input (all buffers, the transfer
+   * function table and, when pre-integrating, the psi table and nodes), and
+   * the grid's buffers per face (without those tables).
    * Zero after ReleaseGraphicsResources.
    */
   vtkGetMacro(GPUMemoryBytes, vtkIdType);
   double GetBytesPerFace() const;
+
+  /**
+   * Nodes of the piecewise-linear (colour, extinction) function the last
+   * pre-integrating render used (0 when it did not pre-integrate). On the
+   * GPU they take 20 bytes each, besides the 512 x 512 float psi table.
+   */
+  vtkGetMacro(NumberOfPreIntegrationNodes, int);
 
   /**
    * Number of uploads of the geometry so far (tests use it: changing the
@@ -127,10 +187,15 @@ protected:
   ~vtkFaceLinkedVolumeMapper() override;
 
   double SampleDistance = 0.0;
+  int InterpolationMode = 0;
+  int LastInterpolationMode = 0;
+  int IntegrationMode = 0;
+  bool SkipTransparentCells = true;
   int TransferFunctionSize = 1024;
   int MaximumNumberOfCrossings = 16384;
   int MaximumTextureBufferTexels = 0;
   vtkIdType GPUMemoryBytes = 0;
+  int NumberOfPreIntegrationNodes = 0;
   int NumberOfGeometryUploads = 0;
   bool CountIncompleteRays = true;
   vtkIdType NumberOfIncompleteRays = 0;

@@ -26,6 +26,10 @@ from . import vtkFaceLinkedReferenceRenderer
 
 BACKGROUND = (0.1, 0.1, 0.12)
 
+# Interpolation and integration modes by name (Module/RenderModes.h).
+INTERPOLATION = {"auto": 0, "cell": 1, "linear": 2, "meanvalue": 3}
+INTEGRATION = {"pre": 0, "sampled": 1}
+
 SCALAR_MODES = {
     "default": 0,  # VTK_SCALAR_MODE_DEFAULT
     "point": 3,  # VTK_SCALAR_MODE_USE_POINT_FIELD_DATA
@@ -158,11 +162,17 @@ def default_renderer(grid, azimuth=30.0, elevation=30.0, parallel=False, zoom=1.
     return ren
 
 
-def _set_up(renderer, grid, prop, array, association, volume):
-    """Input and scalar selection shared by the GPU mapper and the CPU
-    reference (both take them the vtkVolumeMapper way); returns the volume
-    to render, a new one with prop unless one is given."""
+def _set_up(renderer, grid, prop, array, association, volume, interpolation=0, integration=0,
+            sample_distance=0.0):
+    """Input, scalar selection and modes shared by the GPU mapper and the
+    CPU reference (both take them the vtkVolumeMapper way); returns the
+    volume to render, a new one with prop unless one is given.
+    interpolation / integration: RenderModes.h values or INTERPOLATION /
+    INTEGRATION names."""
     renderer.SetInputData(grid)
+    renderer.SetInterpolationMode(INTERPOLATION.get(interpolation, interpolation))
+    renderer.SetIntegrationMode(INTEGRATION.get(integration, integration))
+    renderer.SetSampleDistance(sample_distance)
     if array:
         renderer.SetScalarMode(SCALAR_MODES[association])
         renderer.SelectScalarArray(array)
@@ -173,7 +183,8 @@ def _set_up(renderer, grid, prop, array, association, volume):
 
 
 def reference_image(grid, renderer, prop, width, height, array=None, association="point",
-                    max_step=0.0, volume=None, opaque_depth=None, clipping_planes=None):
+                    sample_distance=0.0, volume=None, opaque_depth=None, clipping_planes=None,
+                    interpolation=0, integration=0):
     """Renders with vtkFaceLinkedReferenceRenderer; returns (vtkImageData
     RGBA float premultiplied, the renderer object for its counters).
     opaque_depth: a vtkFloatArray of window depths (GetZbufferData) where
@@ -183,8 +194,8 @@ def reference_image(grid, renderer, prop, width, height, array=None, association
         ref.SetOpaqueDepth(opaque_depth)
     if clipping_planes is not None:
         ref.SetClippingPlanes(clipping_planes)
-    volume = _set_up(ref, grid, prop, array, association, volume)
-    ref.SetMaximumStepLength(max_step)
+    volume = _set_up(ref, grid, prop, array, association, volume, interpolation, integration,
+                     sample_distance)
     image = vtkImageData()
     if not ref.Render(renderer, volume, width, height, image):
         raise RuntimeError("reference rendering failed (see the VTK error above)")
@@ -192,7 +203,8 @@ def reference_image(grid, renderer, prop, width, height, array=None, association
 
 
 def gpu_image(grid, renderer, prop, width, height, array=None, association="point",
-              sample_distance=0.0, volume=None, window=None, extra_props=()):
+              sample_distance=0.0, volume=None, window=None, extra_props=(), interpolation=0,
+              integration=0):
     """Renders with vtkFaceLinkedVolumeMapper in a headless EGL window (no X
     server). Returns (RGB float array (h, w, 3) composited over the
     renderer's background, mapper, window). Raises RuntimeError when no
@@ -206,8 +218,8 @@ def gpu_image(grid, renderer, prop, width, height, array=None, association="poin
     if not win.HasRenderer(renderer):
         win.AddRenderer(renderer)
     mapper = vtkFaceLinkedVolumeMapper()
-    volume = _set_up(mapper, grid, prop, array, association, volume)
-    mapper.SetSampleDistance(sample_distance)
+    volume = _set_up(mapper, grid, prop, array, association, volume, interpolation, integration,
+                     sample_distance)
     volume.SetMapper(mapper)
     renderer.AddVolume(volume)
     for p in extra_props:

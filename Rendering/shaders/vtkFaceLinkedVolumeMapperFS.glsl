@@ -21,6 +21,20 @@ uniform samplerBuffer uBVHNodes;
 uniform usamplerBuffer uBVHFaces;
 uniform sampler2D uTransferFunction; // RGBA over [uScalarRange.x, .y]
 uniform sampler2D uOpaqueDepth;
+// Interpolation and integration modes (Module/RenderModes.h).
+uniform int uInterpolation;  // 1 CellConstant, 2 SegmentLinear, 3 MeanValue
+uniform int uPreIntegrated;  // 1: partial pre-integration, 0: sampled
+// Pre-integration (Module/PreIntegration.h): psi over (g_front, g_back),
+// g = x / (1 + x); the piecewise-linear (r, g, b, extinction) nodes.
+uniform sampler2D uPsiTable;
+uniform samplerBuffer uOpticalX; // node scalars, increasing
+uniform samplerBuffer uOpticalY; // (r, g, b, extinction per world unit)
+uniform int uOpticalCount;
+uniform vec4 uOpticalBelow, uOpticalAbove;
+// Transparent-cell skipping: entry i counts the transfer-function table
+// entries 0..i with opacity > 0.
+uniform samplerBuffer uOpacityPrefix;
+uniform int uSkipTransparent;
 
 // The pixel's ray: its points on the near and far planes are affine in the
 // pixel's NDC (x, y), computed in double on the CPU (a float unprojection
@@ -34,7 +48,6 @@ uniform int uParallel;
 uniform vec2 uScalarRange;
 uniform float uUnitDistance;
 uniform float uSampleDistance; // world units, point scalars
-uniform int uPointScalars;     // 1: point scalars, 0: cell scalars
 uniform int uMaxLoop;          // faces of the largest cell
 uniform int uMaxCrossings;     // bound on face crossings per ray
 uniform float uDiagonal;       // of the grid, local units
@@ -296,6 +309,275 @@ void AddSegment(inout vec4 acc, float s0, float s1, float len)
   }
 }
 
+// True when the transfer function's opacity is zero on all of [lo, hi]
+// (conservatively: on every table entry the lookups there can touch).
+bool Transparent(float lo, float hi)
+{
+  if (uSkipTransparent == 0 || isnan(lo) || isnan(hi))
+  {
+    return false;
+  }
+  float n = float(textureSize(uTransferFunction, 0).x);
+  float scale = (n - 1.0) / max(uScalarRange.y - uScalarRange.x, 1e-30);
+  int i0 = int(floor(clamp((lo - uScalarRange.x) * scale, 0.0, n - 1.0)));
+  int i1 = int(ceil(clamp((hi - uScalarRange.x) * scale, 0.0, n - 1.0)));
+  float before = i0 > 0 ? texelFetch(uOpacityPrefix, i0 - 1).x : 0.0;
+  return texelFetch(uOpacityPrefix, i1).x - before == 0.0;
+}
+
+// --- partial pre-integration (PreIntegration.h) -----------------------------
+
+float OpticalX(int k) { return texelFetch(uOpticalX, k).x; }
+
+// The first node with X > s (upper) or X >= s (!upper).
+int NodeBound(float s, bool upper)
+{
+  int lo = 0, hi = uOpticalCount;
+  while (lo < hi)
+  {
+    int mid = (lo + hi) / 2;
+    float x = OpticalX(mid);
+    if (upper ? x <= s : x < s)
+    {
+      lo = mid + 1;
+    }
+    else
+    {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+// (r, g, b, extinction) at s on node interval k (-1: below the nodes).
+vec4 OpticalAt(int k, float s)
+{
+  if (k < 0)
+  {
+    return uOpticalBelow;
+  }
+  if (k >= uOpticalCount - 1)
+  {
+    return uOpticalAbove;
+  }
+  float x0 = OpticalX(k), x1 = OpticalX(k + 1);
+  return mix(texelFetch(uOpticalY, k), texelFetch(uOpticalY, k + 1), (s - x0) / (x1 - x0));
+}
+
+float Psi(float a, float b)
+{
+  vec2 r = sqrt(vec2(a, b));
+  vec2 g = r / (1.0 + r); // the table's variable (PreIntegration.h)
+  float n = float(textureSize(uPsiTable, 0).x);
+  return texture(uPsiTable, (g * (n - 1.0) + 0.5) / n).r;
+}
+
+void AddLinearPiece(inout vec4 acc, vec4 front, vec4 back, float len)
+{
+  float a = front.w * len, b = back.w * len;
+  if (!(len > 0.0) || (a <= 0.0 && b <= 0.0))
+  {
+    return;
+  }
+  float zeta = exp(-0.5 * (a + b));
+  float psi = Psi(a, b);
+  vec3 light = front.rgb * (1.0 - psi) + back.rgb * max(psi - zeta, 0.0);
+  acc.rgb += (1.0 - acc.a) * light;
+  acc.a += (1.0 - acc.a) * (1.0 - zeta);
+}
+
+// A segment whose scalar runs linearly from s0 to s1, cut at the nodes.
+void AddSegmentPreIntegrated(inout vec4 acc, float s0, float s1, float len)
+{
+  if (isnan(s0) || isnan(s1) || !(len > 0.0))
+  {
+    return;
+  }
+  if (s0 == s1)
+  {
+    vec4 y = OpticalAt(NodeBound(s0, true) - 1, s0);
+    AddLinearPiece(acc, y, y, len);
+    return;
+  }
+  int b = NodeBound(min(s0, s1), true);
+  int e = NodeBound(max(s0, s1), false);
+  int count = e - b;
+  bool up = s1 > s0;
+  float sa = s0;
+  for (int i = 0; i <= count && acc.a < 0.995; ++i)
+  {
+    float sb = i < count ? OpticalX(up ? b + i : e - 1 - i) : s1;
+    // The piece lies on node interval b - 1 + i (rising) or e - 1 - i.
+    int k = up ? b - 1 + i : e - 1 - i;
+    AddLinearPiece(acc, OpticalAt(k, sa), OpticalAt(k, sb), (sb - sa) / (s1 - s0) * len);
+    sa = sb;
+  }
+}
+
+// --- 3D mean value coordinates (MeanValueCoordinates3D.h) -------------------
+
+// The scalar at x inside the cell on side `front` of face `face`, by Ju et
+// al.'s coordinates over the cell's faces, fan-triangulated from their first
+// vertex and oriented away from the cell.
+float CellMeanValue(uint face, bool front, vec3 x, float size)
+{
+  float eps = 1e-6 * size;
+  float sumW = 0.0, sumWF = 0.0, sumF = 0.0, count = 0.0;
+  uint f = face;
+  bool side = front;
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    uvec4 t = Topology(f);
+    uint first = t.w, end = Topology(f + 1u).w;
+    // Outward: reverse the stored order when it winds about the normal
+    // towards this cell.
+    bool reverse = ((t.z & 16u) != 0u) == side;
+    vec4 p0 = texelFetch(uPoints, int(texelFetch(uVertexIds, int(first)).x));
+    vec3 d0 = p0.xyz - x;
+    float r0 = length(d0);
+    if (r0 < eps)
+    {
+      return p0.w;
+    }
+    vec3 u0 = d0 / r0;
+    vec4 pb = texelFetch(uPoints, int(texelFetch(uVertexIds, int(first + 1u)).x));
+    for (uint k = first + 1u; k + 1u < end; ++k)
+    {
+      vec4 pc = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k + 1u)).x));
+      vec4 P[3] = vec4[3](p0, reverse ? pc : pb, reverse ? pb : pc);
+      pb = pc;
+      vec3 u[3];
+      float d[3];
+      for (int i = 0; i < 3; ++i)
+      {
+        vec3 dv = P[i].xyz - x;
+        d[i] = length(dv);
+        if (d[i] < eps)
+        {
+          return P[i].w;
+        }
+        u[i] = dv / d[i];
+      }
+      // Angles and the spherical triangle's cosines straight from cross
+      // products, e_k = u_k x u_(k+1) (MeanValueCoordinates3D.h says why:
+      // Ju et al.'s sqrt(1 - c^2) loses digits near a face).
+      vec3 e[3];
+      vec3 st, theta;
+      for (int k = 0; k < 3; ++k)
+      {
+        e[k] = cross(u[k], u[(k + 1) % 3]);
+        st[(k + 2) % 3] = length(e[k]);
+        theta[(k + 2) % 3] = atan(st[(k + 2) % 3], dot(u[k], u[(k + 1) % 3]));
+      }
+      float h = 0.5 * (theta.x + theta.y + theta.z);
+      float D = dot(u[0], e[1]);
+      if (abs(D) <= 1e-6 || min(st.x, min(st.y, st.z)) <= 0.0)
+      {
+        if (3.14159265 - h < 1e-3)
+        {
+          // x on this triangle: barycentric coordinates.
+          vec3 w = st * vec3(d[2] * d[1], d[0] * d[2], d[1] * d[0]);
+          if (w.x + w.y + w.z > 0.0)
+          {
+            return dot(w, vec3(P[0].w, P[1].w, P[2].w)) / (w.x + w.y + w.z);
+          }
+        }
+        continue; // in the triangle's plane, outside it: no contribution
+      }
+      vec3 c;
+      for (int i = 0; i < 3; ++i)
+      {
+        int im = (i + 2) % 3;
+        c[i] = -dot(e[i], e[im]) / (st[(i + 2) % 3] * st[(i + 1) % 3]);
+      }
+      for (int i = 0; i < 3; ++i)
+      {
+        int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+        float w = (theta[i] - c[i1] * theta[i2] - c[i2] * theta[i1]) * st[i] / (d[i] * D);
+        sumWF += w * P[i].w;
+        sumW += w;
+      }
+    }
+    sumF += p0.w;
+    count += 1.0;
+    Next(f, side);
+    if (f == face)
+    {
+      break;
+    }
+  }
+  return abs(sumW) > 0.0 ? sumWF / sumW : sumF / max(count, 1.0);
+}
+
+// Range of the point scalars over the cell's vertices, and the cell's size
+// (largest vertex distance from the first vertex).
+void CellScalarRange(uint face, bool front, out float lo, out float hi, out float size)
+{
+  lo = Infinity;
+  hi = -Infinity;
+  size = 0.0;
+  uint f = face;
+  bool side = front;
+  vec3 origin = FacePoint(Topology(face).w);
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    uint first = Topology(f).w, end = Topology(f + 1u).w;
+    for (uint k = first; k < end; ++k)
+    {
+      vec4 p = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k)).x));
+      lo = min(lo, p.w);
+      hi = max(hi, p.w);
+      size = max(size, length(p.xyz - origin));
+    }
+    Next(f, side);
+    if (f == face)
+    {
+      break;
+    }
+  }
+}
+
+// MeanValue: the scalar at the midpoints of n equal steps of [ta, tb];
+// Sampled composites them as constant steps, PreIntegrated the linear pieces
+// between consecutive midpoints (constant over the half steps at the ends).
+// Convex cells whose vertex range is transparent are skipped: inside a
+// convex cell the coordinates are positive, so the scalar stays in that
+// range.
+void AddMeanValueSegment(inout vec4 acc, uint face, bool front, vec3 o, vec3 v, float ta, float tb,
+  float len)
+{
+  if (!(len > 0.0))
+  {
+    return;
+  }
+  float lo, hi, size;
+  CellScalarRange(face, front, lo, hi, size);
+  if (!CellIsNonConvex(face, front) && Transparent(lo, hi))
+  {
+    return;
+  }
+  int n = int(clamp(ceil(len / uSampleDistance), 1.0, 512.0));
+  float h = len / float(n);
+  float prev = 0.0;
+  for (int i = 0; i < n && acc.a < 0.995; ++i)
+  {
+    float s = CellMeanValue(face, front, o + mix(ta, tb, (float(i) + 0.5) / float(n)) * v, size);
+    if (uPreIntegrated == 0)
+    {
+      Add(acc, Lookup(s), h);
+    }
+    else
+    {
+      AddSegmentPreIntegrated(acc, i == 0 ? s : prev, s, i == 0 ? 0.5 * h : h);
+    }
+    prev = s;
+  }
+  if (uPreIntegrated == 1)
+  {
+    AddSegmentPreIntegrated(acc, prev, prev, 0.5 * h);
+  }
+}
+
 // --- the walk (FaceLinkedTracer::Walk) --------------------------------------
 
 // Lines 7-17 of figure 6: advances (f, side) to the next face of the cell
@@ -450,10 +732,14 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
     }
     float tExit = max(t, exitT);
     float a = max(t, tNear), b = min(tExit, tFar);
-    if (b > a)
+    if (b > a && uInterpolation == 3)
+    {
+      AddMeanValueSegment(acc, entryFace, entrySide, o, v, a, b, (b - a) * lenScale);
+    }
+    else if (b > a)
     {
       float s0, s1;
-      if (uPointScalars == 1)
+      if (uInterpolation == 2)
       {
         float fa = haveEntryScalar ? entryScalar : FaceScalar(entryFace, o + t * v);
         float fb = FaceScalar(exitFace, o + tExit * v);
@@ -467,7 +753,22 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
       {
         s0 = s1 = CellValue(entryFace, entrySide);
       }
-      AddSegment(acc, s0, s1, (b - a) * lenScale);
+      if (s0 == s1)
+      {
+        Add(acc, Lookup(s0), (b - a) * lenScale); // exact in either mode
+      }
+      else if (Transparent(min(s0, s1), max(s0, s1)))
+      {
+        // adds nothing: skip the sampling
+      }
+      else if (uPreIntegrated == 1)
+      {
+        AddSegmentPreIntegrated(acc, s0, s1, (b - a) * lenScale);
+      }
+      else
+      {
+        AddSegment(acc, s0, s1, (b - a) * lenScale);
+      }
     }
     else
     {

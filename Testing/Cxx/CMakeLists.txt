@@ -1,5 +1,5 @@
 # Core tests: plain C++ against the VTK-free core (no VTK at all).
-foreach (t TestFaceLinkedCore TestFaceLinkedTraversal)
+foreach (t TestFaceLinkedCore TestFaceLinkedTraversal TestFaceLinkedOptics)
   add_executable(${t} ${t}.cxx $<TARGET_OBJECTS:FaceLinkedCore>)
   target_link_libraries(${t} PRIVATE FaceLinkedCore)
   add_test(NAME core.${t} COMMAND ${t})

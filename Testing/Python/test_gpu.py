@@ -339,7 +339,16 @@ def test_gpu_memory_per_face():
     faces = build(M.voronoi_box(100, seed=2))[0].GetNumberOfFaces()
     for m in (cell_mapper, point_mapper):
         assert m.GetBytesPerFace() >= 32  # the per-face records at least
-        table = 16 * m.GetTransferFunctionSize()
+        # The colour/opacity table (16 bytes per entry) and its visible-entry
+        # prefix counts (4 bytes per entry); nothing else besides the grid's
+        # buffers in the default mode (pre-integration does not apply to the
+        # cell scalars, and the point mapper's psi table is counted below).
+        table = 20 * m.GetTransferFunctionSize()
+        if m is point_mapper:
+            assert m.GetNumberOfPreIntegrationNodes() >= 3  # the function's nodes at least
+            table += 4 * 512 * 512 + 20 * m.GetNumberOfPreIntegrationNodes()
+        else:
+            assert m.GetNumberOfPreIntegrationNodes() == 0
         assert abs(m.GetBytesPerFace() * faces + table - m.GetGPUMemoryBytes()) < 1e-6
     # Cell scalars add 8 bytes per face but drop the polygons of the faces
     # that never need a polygon test (interior faces of convex cells).

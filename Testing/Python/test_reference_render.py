@@ -67,8 +67,8 @@ def camera_rays(cam, width, height):
     return origins, dirs, fwd
 
 
-def render(grid, ren, prop, w, h, array=None, assoc="point", step=0.0, volume=None):
-    image, ref = scene.reference_image(grid, ren, prop, w, h, array, assoc, step, volume)
+def render(grid, ren, prop, w, h, array=None, assoc="point", step=0.0, volume=None, **modes):
+    image, ref = scene.reference_image(grid, ren, prop, w, h, array, assoc, step, volume, **modes)
     assert ref.GetNumberOfIncompleteRays() == 0
     return scene.rgba_to_numpy(image).astype(float)
 
@@ -165,22 +165,34 @@ def max_error_in_unit_box(img, ren, grid, tf_opacity, tf_color, near=0.0):
     return err
 
 
-def test_linear_point_field_matches_numerical_integration():
+# Bounds per mode: sampled integration converges on the exact integral
+# (2e-4 at the default step); pre-integration is exact for the
+# piecewise-linear (colour, extinction) approximation of the transfer
+# function, which deviates from it by at most 1e-3 (PreIntegration.h).
+MODES = [("linear", "sampled", 2e-4), ("linear", "pre", 1.5e-3),
+         ("meanvalue", "sampled", 2e-4), ("meanvalue", "pre", 1.5e-3)]
+
+
+@pytest.mark.parametrize("interpolation,integration,bound", MODES)
+def test_linear_point_field_matches_numerical_integration(interpolation, integration, bound):
     """Polyhedral cells (Voronoi), a field linear in space: mean value
-    coordinates reproduce it on every face, so the segment-linear model is
-    exact and the image must match a fine independent integration."""
+    coordinates reproduce it on every face and (3D) inside every cell, so
+    the segment-linear and mean value models are exact and the image must
+    match a fine independent integration."""
     grid = M.voronoi_box(60, seed=9)
     out = build(grid)[0].GetOutput()
     prop, op, col = linear_field_setup()
     ren = box_renderer((2.5, -1.8, 1.6), (0.5, 0.5, 0.5))
     w, h = 24, 20
-    img = render(out, ren, prop, w, h, "pscalar", "point")
+    img = render(out, ren, prop, w, h, "pscalar", "point", interpolation=interpolation,
+                 integration=integration)
     err = max_error_in_unit_box(img, ren, out, op, col)
-    print(f"max RGBA error against the numerical integration: {err:.2e}")
-    assert err < 2e-4, err
+    print(f"{interpolation} {integration}: max RGBA error against the numerical integration: {err:.2e}")
+    assert err < bound, err
 
 
-def test_linear_field_with_the_camera_inside():
+@pytest.mark.parametrize("interpolation,integration,bound", MODES)
+def test_linear_field_with_the_camera_inside(interpolation, integration, bound):
     """Segments clipped by the near plane: the scalar at the clipped end is
     interpolated along the segment, not read off the cell's face."""
     grid = M.voronoi_box(60, seed=4)
@@ -190,10 +202,11 @@ def test_linear_field_with_the_camera_inside():
     ren = box_renderer((0.45, 0.35, 0.55), (1.45, 0.6, 0.7), clip=(near, 10.0))
     ren.GetActiveCamera().SetViewAngle(50.0)
     w, h = 20, 16
-    img = render(out, ren, prop, w, h, "pscalar", "point")
+    img = render(out, ren, prop, w, h, "pscalar", "point", interpolation=interpolation,
+                 integration=integration)
     err = max_error_in_unit_box(img, ren, out, op, col, near=near)
-    print(f"camera inside: max RGBA error {err:.2e}")
-    assert err < 2e-4, err
+    print(f"camera inside, {interpolation} {integration}: max RGBA error {err:.2e}")
+    assert err < bound, err
 
 
 def test_opacity_accumulates_over_world_lengths():
@@ -266,9 +279,9 @@ def flange_scene():
 def test_step_refinement_converges_on_the_flange():
     out, ren, prop = flange_scene()
     diag = scene.diagonal(out)
-    coarse = render(out, ren, prop, 48, 48, "T", "point", step=diag / 250)
-    default = render(out, ren, prop, 48, 48, "T", "point")  # diag / 1000
-    fine = render(out, ren, prop, 48, 48, "T", "point", step=diag / 4000)
+    coarse = render(out, ren, prop, 48, 48, "T", "point", step=diag / 250, integration="sampled")
+    default = render(out, ren, prop, 48, 48, "T", "point", integration="sampled")  # diag / 1000
+    fine = render(out, ren, prop, 48, 48, "T", "point", step=diag / 4000, integration="sampled")
     d_coarse, d_default = np.abs(coarse - fine).max(), np.abs(default - fine).max()
     print(f"max change against diag/4000: diag/250 {d_coarse:.2e}, diag/1000 {d_default:.2e}")
     assert d_default < 1e-3
