@@ -38,6 +38,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -123,6 +124,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkMTimeType ScalarsTime = 0;
   bool PointScalars = true;
   bool PackedForPoints = true;
+  std::string LastModeWarning;
   GPUBuffer PointBuffer, CellValues;
   // Transfer function table.
   vtkMTimeType TransferTime = 0;
@@ -236,10 +238,12 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   std::string modeWarning;
   const facelinked::InterpolationMode mode =
     facelinked::ResolveInterpolation(this->InterpolationMode, pointScalars, modeWarning);
-  if (!modeWarning.empty() && this->LastInterpolationMode != mode)
+  // Once per change, not every frame.
+  if (!modeWarning.empty() && modeWarning != in.LastModeWarning)
   {
     vtkWarningMacro(<< modeWarning);
   }
+  in.LastModeWarning = modeWarning;
   this->LastInterpolationMode = mode;
   const bool preIntegrated = this->IntegrationMode == facelinked::IntegrationPreIntegrated &&
     mode != facelinked::InterpolationCellConstant;
@@ -715,6 +719,13 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const double sample = this->SampleDistance > 0.0 ? this->SampleDistance : diag * scale / 500.0;
   program->SetUniformf("uSampleDistance", static_cast<float>(sample));
   program->SetUniformi("uMaxLoop", static_cast<int>(in.Packed.MaxFacesPerCell) + 1);
+  // Mesa's llvmpipe ends a shader invocation's loops after 65535 iterations
+  // in all (see the shader): stay below that, with a margin for pixels of
+  // one SIMD group that take different paths. Other drivers: no budget.
+  const char* glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const bool llvmpipe = glRenderer && std::strstr(glRenderer, "llvmpipe");
+  this->LoopBudget = llvmpipe ? 40000 : 0;
+  program->SetUniformi("uLoopBudget", llvmpipe ? this->LoopBudget : VTK_INT_MAX);
   program->SetUniformi("uMaxCrossings",
     static_cast<int>(std::min<std::size_t>(2 * in.Structure.NumberOfFaces() + 64,
       static_cast<std::size_t>(this->MaximumNumberOfCrossings))));
@@ -783,8 +794,14 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     if (this->NumberOfIncompleteRays > 0)
     {
+      const char* glName = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+      const bool cpuDriver = glName && std::strstr(glName, "llvmpipe");
       vtkWarningMacro(<< this->NumberOfIncompleteRays
-                      << " rays could not be completed; their pixels are magenta.");
+                      << " rays could not be completed; their pixels are magenta."
+                      << (cpuDriver ? " Under llvmpipe a ray may also run out of the driver's "
+                                      "loop budget: a larger SampleDistance or SegmentLinear "
+                                      "interpolation needs fewer iterations."
+                                    : ""));
     }
   }
 }

@@ -41,6 +41,11 @@
  * Rays the shader cannot complete (bounded steps) are drawn magenta and
  * counted (GetNumberOfIncompleteRays), never silently black.
  *
+ * @warning Under Mesa's llvmpipe (the CPU OpenGL of CI machines) a shader
+ * invocation's loops end after 65535 iterations in all; the mapper keeps
+ * each ray below that and gives up (magenta, counted) a ray that would
+ * need more, which long MeanValue rays can at small SampleDistance.
+ *
  * @warning Needs OpenGL 3.2 with texture buffers; errors (no OpenGL render
  * window, a grid larger than GL_MAX_TEXTURE_BUFFER_SIZE, a shader that does
  * not compile) are reported with vtkErrorMacro and nothing is drawn. An
@@ -172,6 +177,13 @@ public:
   vtkGetMacro(NumberOfPreIntegrationNodes, int);
 
   /**
+   * Loop iterations a ray may use under the last render's OpenGL driver:
+   * 40000 under Mesa's llvmpipe (which ends a shader invocation's loops after
+   * 65535 in all), 0 (no budget) elsewhere. See the class @warning.
+   */
+  vtkGetMacro(LoopBudget, int);
+
+  /**
    * Number of uploads of the geometry so far (tests use it: changing the
    * transfer function, camera or window size uploads no geometry).
    */
@@ -196,6 +208,7 @@ protected:
   int MaximumTextureBufferTexels = 0;
   vtkIdType GPUMemoryBytes = 0;
   int NumberOfPreIntegrationNodes = 0;
+  int LoopBudget = 0;
   int NumberOfGeometryUploads = 0;
   bool CountIncompleteRays = true;
   vtkIdType NumberOfIncompleteRays = 0;

@@ -59,6 +59,16 @@ uniform vec4 uClippingPlanes[6];
 uniform int uClampColor;   // 0: colour 0 outside the transfer function's range
 uniform int uClampOpacity; // 0: opacity 0 outside it
 
+// llvmpipe (Mesa's CPU driver, this project's CI) ends the loops of a shader
+// invocation after 65535 iterations in all, shared by every loop
+// (LP_MAX_TGSI_LOOP_ITERATIONS in Mesa's gallivm): a ray cut off there comes
+// out silently wrong. Every loop below counts its iterations here; past
+// uLoopBudget (set below that limit on llvmpipe, unbounded elsewhere) the ray
+// is given up and drawn magenta like any ray that cannot be completed.
+uniform int uLoopBudget;
+int gLoopIterations = 0;
+bool OverBudget() { return gLoopIterations > uLoopBudget; }
+
 const uint NoFace = 0xFFFFFFFFu;
 const float Infinity = 3.0e38;
 
@@ -119,6 +129,7 @@ float DistanceOutsidePolygon(vec3 x, uint f, out float size)
   vec2 b = vec2(dot(prev3, U), dot(prev3, V));
   for (uint k = first; k < end; ++k)
   {
+    ++gLoopIterations;
     vec3 p3 = FacePoint(k);
     size = max(size, length(p3 - p0));
     vec2 a = vec2(dot(p3, U), dot(p3, V));
@@ -148,6 +159,7 @@ float FaceScalar(uint f, vec3 x)
   float scale = 0.0;
   for (uint k = first; k < end; ++k)
   {
+    ++gLoopIterations;
     vec3 p = FacePoint(k);
     scale = max(scale, length(vec2(dot(p, U), dot(p, V)) - q));
   }
@@ -166,6 +178,7 @@ float FaceScalar(uint f, vec3 x)
   }
   for (uint k = first; k < end; ++k)
   {
+    ++gLoopIterations;
     uint k1 = k + 1u < end ? k + 1u : first;
     vec4 pi = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k)).x));
     vec4 pj = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k1)).x));
@@ -203,8 +216,9 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
   int stack[48];
   int top = 0;
   stack[top++] = 0;
-  while (top > 0)
+  while (top > 0 && !OverBudget())
   {
+    ++gLoopIterations;
     int node = stack[--top];
     vec4 lo = texelFetch(uBVHNodes, 2 * node);
     vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
@@ -214,6 +228,7 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
     vec3 tlo = min(ta, tb), thi = max(ta, tb);
     for (int k = 0; k < 3; ++k)
     {
+      ++gLoopIterations;
       if (v[k] == 0.0)
       {
         bool outside = o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k];
@@ -238,6 +253,7 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
     }
     for (int i = first; i < first + count; ++i)
     {
+      ++gLoopIterations;
       uint f = texelFetch(uBVHFaces, i).x;
       vec4 p = texelFetch(uFacePlanes, int(f));
       float denom = dot(p.xyz, v);
@@ -303,8 +319,9 @@ void AddSegment(inout vec4 acc, float s0, float s1, float len)
   }
   int n = int(clamp(ceil(len / uSampleDistance), 1.0, 512.0));
   float h = len / float(n);
-  for (int i = 0; i < n && acc.a < 0.995; ++i)
+  for (int i = 0; i < n && acc.a < 0.995 && !OverBudget(); ++i)
   {
+    ++gLoopIterations;
     Add(acc, Lookup(mix(s0, s1, (float(i) + 0.5) / float(n))), h);
   }
 }
@@ -335,6 +352,7 @@ int NodeBound(float s, bool upper)
   int lo = 0, hi = uOpticalCount;
   while (lo < hi)
   {
+    ++gLoopIterations;
     int mid = (lo + hi) / 2;
     float x = OpticalX(mid);
     if (upper ? x <= s : x < s)
@@ -404,8 +422,9 @@ void AddSegmentPreIntegrated(inout vec4 acc, float s0, float s1, float len)
   int count = e - b;
   bool up = s1 > s0;
   float sa = s0;
-  for (int i = 0; i <= count && acc.a < 0.995; ++i)
+  for (int i = 0; i <= count && acc.a < 0.995 && !OverBudget(); ++i)
   {
+    ++gLoopIterations;
     float sb = i < count ? OpticalX(up ? b + i : e - 1 - i) : s1;
     // The piece lies on node interval b - 1 + i (rising) or e - 1 - i.
     int k = up ? b - 1 + i : e - 1 - i;
@@ -416,6 +435,53 @@ void AddSegmentPreIntegrated(inout vec4 acc, float s0, float s1, float len)
 
 // --- 3D mean value coordinates (MeanValueCoordinates3D.h) -------------------
 
+// One triangle's contribution to Ju et al.'s weights at x (vertices with
+// their scalar in w). Returns true, with the interpolated value, where x is
+// at a vertex or on the triangle. The angles and the spherical triangle's
+// cosines come straight from cross products, e_k = u_k x u_(k+1)
+// (MeanValueCoordinates3D.h says why: the published sqrt(1 - c^2) loses
+// digits near a face). Written out per vertex, without local arrays: array
+// versions of this function miscompiled under llvmpipe (rays given up, seen
+// in the transparent-skipping test), this form did not.
+bool TriangleMeanValue(vec4 A, vec4 B, vec4 C, vec3 x, float eps, inout float sumW,
+  inout float sumWF, out float value)
+{
+  vec3 da = A.xyz - x, db = B.xyz - x, dc = C.xyz - x;
+  float ra = length(da), rb = length(db), rc = length(dc);
+  bool exact = ra < eps || rb < eps || rc < eps;
+  value = ra < eps ? A.w : (rb < eps ? B.w : C.w);
+  if (!exact)
+  {
+    vec3 ua = da / ra, ub = db / rb, uc = dc / rc;
+    vec3 eab = cross(ua, ub), ebc = cross(ub, uc), eca = cross(uc, ua);
+    float sc = length(eab), sa = length(ebc), sb = length(eca); // sines of the angles
+    float tc = atan(sc, dot(ua, ub)), ta = atan(sa, dot(ub, uc)), tb = atan(sb, dot(uc, ua));
+    float h = 0.5 * (ta + tb + tc);
+    float D = dot(ua, ebc);
+    if (abs(D) <= 1e-6 || min(sa, min(sb, sc)) <= 0.0)
+    {
+      // In the triangle's plane: on it (h = pi), barycentric coordinates;
+      // outside it, no contribution.
+      vec3 w = vec3(sa * rb * rc, sb * rc * ra, sc * ra * rb);
+      float sw = w.x + w.y + w.z;
+      exact = 3.14159265 - h < 1e-3 && sw > 0.0;
+      value = exact ? dot(w, vec3(A.w, B.w, C.w)) / sw : value;
+    }
+    else
+    {
+      float ca = -dot(eab, eca) / (sc * sb);
+      float cb = -dot(ebc, eab) / (sa * sc);
+      float cc = -dot(eca, ebc) / (sb * sa);
+      float wa = (ta - cb * tc - cc * tb) * sa / (ra * D);
+      float wb = (tb - cc * ta - ca * tc) * sb / (rb * D);
+      float wc = (tc - ca * tb - cb * ta) * sc / (rc * D);
+      sumW += wa + wb + wc;
+      sumWF += wa * A.w + wb * B.w + wc * C.w;
+    }
+  }
+  return exact;
+}
+
 // The scalar at x inside the cell on side `front` of face `face`, by Ju et
 // al.'s coordinates over the cell's faces, fan-triangulated from their first
 // vertex and oriented away from the cell.
@@ -425,78 +491,25 @@ float CellMeanValue(uint face, bool front, vec3 x, float size)
   float sumW = 0.0, sumWF = 0.0, sumF = 0.0, count = 0.0;
   uint f = face;
   bool side = front;
-  for (int visits = 0; visits < uMaxLoop; ++visits)
+  bool exact = false;
+  float exactValue = 0.0;
+  for (int visits = 0; visits < uMaxLoop && !exact; ++visits)
   {
+    ++gLoopIterations;
     uvec4 t = Topology(f);
     uint first = t.w, end = Topology(f + 1u).w;
     // Outward: reverse the stored order when it winds about the normal
     // towards this cell.
     bool reverse = ((t.z & 16u) != 0u) == side;
     vec4 p0 = texelFetch(uPoints, int(texelFetch(uVertexIds, int(first)).x));
-    vec3 d0 = p0.xyz - x;
-    float r0 = length(d0);
-    if (r0 < eps)
-    {
-      return p0.w;
-    }
-    vec3 u0 = d0 / r0;
     vec4 pb = texelFetch(uPoints, int(texelFetch(uVertexIds, int(first + 1u)).x));
-    for (uint k = first + 1u; k + 1u < end; ++k)
+    for (uint k = first + 2u; k < end && !exact; ++k)
     {
-      vec4 pc = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k + 1u)).x));
-      vec4 P[3] = vec4[3](p0, reverse ? pc : pb, reverse ? pb : pc);
+      ++gLoopIterations;
+      vec4 pc = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k)).x));
+      exact = TriangleMeanValue(p0, reverse ? pc : pb, reverse ? pb : pc, x, eps, sumW, sumWF,
+        exactValue);
       pb = pc;
-      vec3 u[3];
-      float d[3];
-      for (int i = 0; i < 3; ++i)
-      {
-        vec3 dv = P[i].xyz - x;
-        d[i] = length(dv);
-        if (d[i] < eps)
-        {
-          return P[i].w;
-        }
-        u[i] = dv / d[i];
-      }
-      // Angles and the spherical triangle's cosines straight from cross
-      // products, e_k = u_k x u_(k+1) (MeanValueCoordinates3D.h says why:
-      // Ju et al.'s sqrt(1 - c^2) loses digits near a face).
-      vec3 e[3];
-      vec3 st, theta;
-      for (int k = 0; k < 3; ++k)
-      {
-        e[k] = cross(u[k], u[(k + 1) % 3]);
-        st[(k + 2) % 3] = length(e[k]);
-        theta[(k + 2) % 3] = atan(st[(k + 2) % 3], dot(u[k], u[(k + 1) % 3]));
-      }
-      float h = 0.5 * (theta.x + theta.y + theta.z);
-      float D = dot(u[0], e[1]);
-      if (abs(D) <= 1e-6 || min(st.x, min(st.y, st.z)) <= 0.0)
-      {
-        if (3.14159265 - h < 1e-3)
-        {
-          // x on this triangle: barycentric coordinates.
-          vec3 w = st * vec3(d[2] * d[1], d[0] * d[2], d[1] * d[0]);
-          if (w.x + w.y + w.z > 0.0)
-          {
-            return dot(w, vec3(P[0].w, P[1].w, P[2].w)) / (w.x + w.y + w.z);
-          }
-        }
-        continue; // in the triangle's plane, outside it: no contribution
-      }
-      vec3 c;
-      for (int i = 0; i < 3; ++i)
-      {
-        int im = (i + 2) % 3;
-        c[i] = -dot(e[i], e[im]) / (st[(i + 2) % 3] * st[(i + 1) % 3]);
-      }
-      for (int i = 0; i < 3; ++i)
-      {
-        int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-        float w = (theta[i] - c[i1] * theta[i2] - c[i2] * theta[i1]) * st[i] / (d[i] * D);
-        sumWF += w * P[i].w;
-        sumW += w;
-      }
     }
     sumF += p0.w;
     count += 1.0;
@@ -505,6 +518,10 @@ float CellMeanValue(uint face, bool front, vec3 x, float size)
     {
       break;
     }
+  }
+  if (exact)
+  {
+    return exactValue;
   }
   return abs(sumW) > 0.0 ? sumWF / sumW : sumF / max(count, 1.0);
 }
@@ -521,9 +538,11 @@ void CellScalarRange(uint face, bool front, out float lo, out float hi, out floa
   vec3 origin = FacePoint(Topology(face).w);
   for (int visits = 0; visits < uMaxLoop; ++visits)
   {
+    ++gLoopIterations;
     uint first = Topology(f).w, end = Topology(f + 1u).w;
     for (uint k = first; k < end; ++k)
     {
+      ++gLoopIterations;
       vec4 p = texelFetch(uPoints, int(texelFetch(uVertexIds, int(k)).x));
       lo = min(lo, p.w);
       hi = max(hi, p.w);
@@ -546,35 +565,31 @@ void CellScalarRange(uint face, bool front, out float lo, out float hi, out floa
 void AddMeanValueSegment(inout vec4 acc, uint face, bool front, vec3 o, vec3 v, float ta, float tb,
   float len)
 {
-  if (!(len > 0.0))
-  {
-    return;
-  }
   float lo, hi, size;
   CellScalarRange(face, front, lo, hi, size);
-  if (!CellIsNonConvex(face, front) && Transparent(lo, hi))
+  if (len > 0.0 && (CellIsNonConvex(face, front) || !Transparent(lo, hi)))
   {
-    return;
-  }
-  int n = int(clamp(ceil(len / uSampleDistance), 1.0, 512.0));
-  float h = len / float(n);
-  float prev = 0.0;
-  for (int i = 0; i < n && acc.a < 0.995; ++i)
-  {
-    float s = CellMeanValue(face, front, o + mix(ta, tb, (float(i) + 0.5) / float(n)) * v, size);
-    if (uPreIntegrated == 0)
+    int n = int(clamp(ceil(len / uSampleDistance), 1.0, 512.0));
+    float h = len / float(n);
+    float prev = 0.0;
+    for (int i = 0; i < n && acc.a < 0.995 && !OverBudget(); ++i)
     {
-      Add(acc, Lookup(s), h);
+      ++gLoopIterations;
+      float s = CellMeanValue(face, front, o + mix(ta, tb, (float(i) + 0.5) / float(n)) * v, size);
+      if (uPreIntegrated == 0)
+      {
+        Add(acc, Lookup(s), h);
+      }
+      else
+      {
+        AddSegmentPreIntegrated(acc, i == 0 ? s : prev, s, i == 0 ? 0.5 * h : h);
+      }
+      prev = s;
     }
-    else
+    if (uPreIntegrated == 1)
     {
-      AddSegmentPreIntegrated(acc, i == 0 ? s : prev, s, i == 0 ? 0.5 * h : h);
+      AddSegmentPreIntegrated(acc, prev, prev, 0.5 * h);
     }
-    prev = s;
-  }
-  if (uPreIntegrated == 1)
-  {
-    AddSegmentPreIntegrated(acc, prev, prev, 0.5 * h);
   }
 }
 
@@ -621,6 +636,7 @@ bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float t
   for (int visits = 0;
        visits < uMaxLoop && NextExitCandidate(f, side, entryFace, avoidA, avoidB, o, v, s); ++visits)
   {
+    ++gLoopIterations;
     if (s < minT)
     {
       secondT = minT;
@@ -653,6 +669,7 @@ bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float t
   for (int visits = 0;
        visits < uMaxLoop && NextExitCandidate(f, side, entryFace, avoidA, avoidB, o, v, s); ++visits)
   {
+    ++gLoopIterations;
     if (s == Infinity)
     {
       continue;
@@ -719,7 +736,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
   float entryScalar = 0.0;
   while (true)
   {
-    if (++crossings > uMaxCrossings)
+    ++gLoopIterations;
+    if (++crossings > uMaxCrossings || OverBudget())
     {
       return false;
     }
@@ -827,6 +845,7 @@ void main()
   float tNear = 0.0;
   for (int i = 0; i < uNumberOfClippingPlanes; ++i)
   {
+    ++gLoopIterations;
     vec4 p = uClippingPlanes[i];
     float at0 = dot(p.xyz, o) + p.w, slope = dot(p.xyz, v);
     if (slope > 0.0)
@@ -858,6 +877,7 @@ void main()
   // pathological ray (and marks it).
   for (int run = 0; run <= uMaxCrossings; ++run)
   {
+    ++gLoopIterations;
     if (run == uMaxCrossings)
     {
       complete = false;
@@ -883,5 +903,6 @@ void main()
     }
   }
   // Rays the walk could not complete are magenta, never silently black.
+  complete = complete && !OverBudget();
   gl_FragData[0] = complete ? acc : vec4(1.0, 0.0, 1.0, 1.0);
 }

@@ -532,3 +532,157 @@ def test_clipping_planes():
             err = max(err, abs(rgba[j, i, 3] - (1 - (1 - a) ** (L / unit))))
     assert err < 1e-5
     assert (rgba[..., 3] > 0.05).sum() > 100  # part of the box remains
+
+
+# --- interpolation and integration modes -------------------------------------
+
+POINT_MODES = [("linear", "pre"), ("linear", "sampled"), ("meanvalue", "pre"),
+               ("meanvalue", "sampled")]
+MODE_SCENES = {"flange_nonconvex_cells": scene_flange, "torus_nonconvex": scene_torus,
+               "perturbed_hexes": scene_perturbed_hexes}
+
+
+@pytest.mark.parametrize("name", sorted(MODE_SCENES))
+@pytest.mark.parametrize("interpolation,integration", POINT_MODES)
+def test_mode_matches_cpu_reference(name, interpolation, integration):
+    """Every point-scalar mode on the GPU against the same mode on the CPU
+    (the same model: the difference is float32, the tables and 8 bits)."""
+    w, h = 96, 72
+    out, prop, ren, array, assoc = MODE_SCENES[name]()
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, w, h, array, assoc,
+                                       interpolation=interpolation, integration=integration)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    assert mapper.GetLastInterpolationMode() == scene.INTERPOLATION[interpolation]
+    image, ref = scene.reference_image(out, ren, prop, w, h, array, assoc,
+                                       interpolation=interpolation, integration=integration)
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    rmse, p999, worst = compare(gpu, cpu)
+    print(f"{name} {interpolation} {integration}: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, "
+          f"max {worst:.4f}")
+    assert rmse < 0.006
+    assert p999 < 0.08
+    win.Finalize()
+
+
+def test_modes_differ_where_the_model_differs():
+    """On a field that is not linear inside the cells, segment-linear and
+    mean value interpolation give different images (the mode is really
+    switched), and pre-integration and sampling of the same model agree to
+    the node tolerance."""
+    grid = M.voronoi_box(40, seed=8)
+    pts = vtk_to_numpy_points(grid)
+    field = numpy_to_vtk(np.sin(6.0 * pts[:, 0]) * np.cos(5.0 * pts[:, 1]) + pts[:, 2], deep=True)
+    field.SetName("wave")
+    grid.GetPointData().AddArray(field)
+    out, prop, ren = default_scene(grid, "wave", "point", unit=6.0)
+    images = {}
+    for interpolation, integration in POINT_MODES:
+        gpu, mapper, win = scene.gpu_image(out, ren, prop, 64, 48, "wave", "point",
+                                           interpolation=interpolation, integration=integration)
+        images[interpolation, integration] = gpu
+        ren.RemoveAllViewProps()
+        win.RemoveRenderer(ren)  # a renderer must not stay in two windows
+        win.Finalize()
+    d_model = np.abs(images["linear", "sampled"] - images["meanvalue", "sampled"]).max()
+    d_integration = np.abs(images["linear", "sampled"] - images["linear", "pre"]).max()
+    print(f"linear vs mean value: {d_model:.3f}; sampled vs pre-integrated: {d_integration:.4f}")
+    assert d_model > 0.05
+    assert d_integration < 0.02
+
+
+def vtk_to_numpy_points(grid):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    return vtk_to_numpy(grid.GetPoints().GetData())
+
+
+@pytest.mark.parametrize("interpolation,integration",
+                         [("linear", "sampled"), ("linear", "pre"), ("meanvalue", "sampled")])
+def test_transparent_cell_skipping_changes_nothing(interpolation, integration):
+    """An opacity function that is zero over the lower half of the range:
+    skipped segments and cells (SkipTransparentCells) leave the image
+    exactly as sampling them does."""
+    out, prop, ren = default_scene(M.voronoi_box(80, seed=12), "pscalar", "point", unit=6.0)
+    lo, hi = scene.array_range(out, "pscalar", "point")
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(lo, 0.0)
+    opacity.AddPoint(0.5 * (lo + hi), 0.0)
+    opacity.AddPoint(hi, 0.7)
+    prop.SetScalarOpacity(opacity)
+    images = []
+    # A coarser step than the default keeps the mean value rays inside
+    # llvmpipe's loop budget (the mapper's @warning).
+    step = scene.diagonal(out) / 200.0
+    for skip in (True, False):
+        win = facelinked.vtkFaceLinkedEGLRenderWindow()
+        gpu, mapper, _ = scene.gpu_image(out, ren, prop, 64, 48, "pscalar", "point", step,
+                                         window=win, interpolation=interpolation,
+                                         integration=integration)
+        mapper.SetSkipTransparentCells(skip)
+        win.Render()
+        assert mapper.GetNumberOfIncompleteRays() == 0
+        images.append(scene.grab_rgb(win))
+        ren.RemoveAllViewProps()
+        win.RemoveRenderer(ren)  # a renderer must not stay in two windows
+        win.Finalize()
+    assert np.abs(images[0] - images[1]).max() == 0.0
+    assert (images[0].max(axis=2) > 0.2).sum() > 50  # the upper half is visible
+
+
+def test_mode_fallback_and_bytes_per_face():
+    """A mode the scalars cannot serve falls back to the automatic one with a
+    warning; cell-constant uploads fewer bytes per face than the point modes,
+    which upload the same."""
+    from vtkmodules.vtkCommonCore import vtkCommand
+
+    warnings = []
+    out, prop, ren = default_scene(M.voronoi_box(60, seed=2), "cscalar", "cell")
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    _, mapper, _ = scene.gpu_image(out, ren, prop, 32, 32, "cscalar", "cell", window=win)
+    assert mapper.GetLastInterpolationMode() == 1  # automatic: cell-constant
+    cell_bytes = mapper.GetBytesPerFace()
+    mapper.AddObserver(vtkCommand.WarningEvent, lambda obj, ev: warnings.append(ev))
+    mapper.SetInterpolationModeToMeanValue()
+    win.Render()
+    assert mapper.GetLastInterpolationMode() == 1 and len(warnings) == 1
+    ren.RemoveAllViewProps()
+    win.RemoveRenderer(ren)
+    win.Finalize()
+    per_mode = {}
+    out2, prop2, ren2 = default_scene(M.voronoi_box(60, seed=2), "pscalar", "point")
+    for interpolation in ("cell", "linear", "meanvalue"):
+        win = facelinked.vtkFaceLinkedEGLRenderWindow()
+        _, mapper, _ = scene.gpu_image(out2, ren2, prop2, 32, 32, "pscalar", "point", window=win,
+                                       interpolation=interpolation)
+        per_mode[interpolation] = (mapper.GetLastInterpolationMode(), mapper.GetBytesPerFace())
+        ren2.RemoveAllViewProps()
+        win.RemoveRenderer(ren2)
+        win.Finalize()
+    assert per_mode["cell"][0] == 2  # point data: cell-constant is not possible
+    assert per_mode["meanvalue"] == (3, per_mode["linear"][1])
+    assert cell_bytes < per_mode["linear"][1] - 8.0
+
+
+def test_loop_budget_gives_up_rays_instead_of_wrong_pixels():
+    """Mesa's llvmpipe ends a shader invocation's loops after 65535
+    iterations in all. Mean value sampling at a tiny step needs more on long
+    rays: those rays must come out magenta and counted, and every other
+    pixel right (not silently truncated)."""
+    out, prop, ren = default_scene(M.voronoi_box(40, seed=3), "pscalar", "point", unit=6.0)
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    step = scene.diagonal(out) / 3000.0
+    w, h = 48, 36
+    gpu, mapper, _ = scene.gpu_image(out, ren, prop, w, h, "pscalar", "point", step, window=win,
+                                     interpolation="meanvalue", integration="sampled")
+    if mapper.GetLoopBudget() == 0:
+        pytest.skip("the loop budget applies to llvmpipe only (this driver has none)")
+    magenta = (gpu[..., 0] > 0.99) & (gpu[..., 1] < 0.01) & (gpu[..., 2] > 0.99)
+    print(f"{mapper.GetNumberOfIncompleteRays()} rays given up of {w * h}")
+    assert mapper.GetNumberOfIncompleteRays() == magenta.sum() > 0
+    image, _ = scene.reference_image(out, ren, prop, w, h, "pscalar", "point", step,
+                                     interpolation="meanvalue", integration="sampled")
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    d = np.abs(gpu - cpu).max(axis=2)[~magenta]
+    assert d.max() < 0.03, d.max()
+    ren.RemoveAllViewProps()
+    win.RemoveRenderer(ren)
+    win.Finalize()
