@@ -440,9 +440,8 @@ void AddSegmentPreIntegrated(inout vec4 acc, float s0, float s1, float len)
 // at a vertex or on the triangle. The angles and the spherical triangle's
 // cosines come straight from cross products, e_k = u_k x u_(k+1)
 // (MeanValueCoordinates3D.h says why: the published sqrt(1 - c^2) loses
-// digits near a face). Written out per vertex, without local arrays: array
-// versions of this function miscompiled under llvmpipe (rays given up, seen
-// in the transparent-skipping test), this form did not.
+// digits near a face). Written out per vertex: no loops (they would count
+// against llvmpipe's loop budget) and no dynamically indexed arrays.
 bool TriangleMeanValue(vec4 A, vec4 B, vec4 C, vec3 x, float eps, inout float sumW,
   inout float sumWF, out float value)
 {
