@@ -187,6 +187,15 @@ if (FACELINKED_WRAP_PYTHON)
     install(FILES "${CMAKE_CURRENT_SOURCE_DIR}/Python/facelinked/${f}"
       DESTINATION "${FACELINKED_PYTHON_DESTINATION}/facelinked/${d}")
   endforeach ()
+  # Where the source tree is: `python3 -m facelinked bench` runs
+  # benchmarks/bench.py from it (its dataset generators live in Testing/).
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/facelinked_paths.py.in"
+    "# Written by CMake: the source tree this package was built from.\n"
+    "SOURCE_DIR = \"@CMAKE_CURRENT_SOURCE_DIR@\"\n")
+  configure_file("${CMAKE_CURRENT_BINARY_DIR}/facelinked_paths.py.in"
+    "${facelinked_python_build_dir}/_paths.py" @ONLY)
+  install(FILES "${facelinked_python_build_dir}/_paths.py"
+    DESTINATION "${FACELINKED_PYTHON_DESTINATION}/facelinked")
   add_custom_target(facelinked_python_sources ALL DEPENDS ${facelinked_python_outputs})
   set(FACELINKED_PYTHONPATH "${CMAKE_BINARY_DIR}/${FACELINKED_PYTHON_DESTINATION}")
 endif ()

@@ -1,9 +1,12 @@
-"""Command line: python3 -m facelinked {info,render} ...
+"""Command line: python3 -m facelinked {info,render,bench} ...
 
   info MESH [--json]       build the face-linked structure, print statistics
   render [MESH] [options]  volume-render to PNG with the GPU mapper (or
                            --backend cpu); no MESH: the embedded default
                            dataset, the OpenFOAM flange
+  bench [options]          speed against error of every mode beside VTK's
+                           mappers (benchmarks/bench.py in the source tree;
+                           --stability for the stability report; --help)
 """
 
 import argparse
@@ -79,19 +82,25 @@ def cmd_render(args):
     t0 = time.perf_counter()
     if args.backend == "gpu":
         try:
-            rgb, mapper, _ = scene.gpu_image(out, ren, prop, w, h, name, assoc, args.step)
+            rgb, mapper, _ = scene.gpu_image(out, ren, prop, w, h, name, assoc, args.step,
+                                             interpolation=args.interpolation,
+                                             integration=args.integration)
         except RuntimeError as e:
             print(f"error: {e} (try --backend cpu)", file=sys.stderr)
             return 1
         backend = (f"gpu (vtkFaceLinkedVolumeMapper, EGL), {w}x{h}, {time.perf_counter() - t0:.2f} s "
                    f"incl. upload and shader compile, {mapper.GetBytesPerFace():.1f} GPU bytes/face")
         incomplete = mapper.GetNumberOfIncompleteRays()
+        used = mapper.GetLastInterpolationMode()
     else:
-        image, ref = scene.reference_image(out, ren, prop, w, h, name, assoc, args.step)
+        image, ref = scene.reference_image(out, ren, prop, w, h, name, assoc, args.step,
+                                           interpolation=args.interpolation,
+                                           integration=args.integration)
         rgb = scene.composite_over(scene.rgba_to_numpy(image))
         backend = (f"cpu reference, {w}x{h}, {time.perf_counter() - t0:.2f} s, "
                    f"{ref.GetNumberOfSegments()} cell segments")
         incomplete = ref.GetNumberOfIncompleteRays()
+        used = ref.GetLastInterpolationMode()
     scene.write_png(rgb, args.out)
     print(f"mesh          {path}")
     print(f"cells         {stats['cells']} ({stats['faces']} faces, {stats['boundary_faces']} on the boundary)")
@@ -100,12 +109,38 @@ def cmd_render(args):
     print(f"build         {stats['build_seconds']} s")
     print(f"array         {name} ({assoc} data, range {lo:g} .. {hi:g})")
     print(f"backend       {backend}")
+    names = {v: k for k, v in scene.INTERPOLATION.items()}
+    print(f"mode          interpolation {names.get(used, used)}, integration {args.integration}")
     print(f"incomplete    {incomplete} rays")
     print(f"wrote         {args.out}")
     return 0 if incomplete == 0 else 1
 
 
+def cmd_bench(argv):
+    """Runs benchmarks/bench.py of the source tree this package was built
+    from (its dataset generators live in the tree's Testing/ folder)."""
+    import os
+    import runpy
+
+    try:
+        from ._paths import SOURCE_DIR
+    except ImportError:
+        SOURCE_DIR = ""
+    source = os.environ.get("FACELINKED_SOURCE_DIR", SOURCE_DIR)
+    script = os.path.join(source, "benchmarks", "bench.py")
+    if not os.path.exists(script):
+        print(f"error: no benchmark at {script}: set FACELINKED_SOURCE_DIR to a FaceLinked "
+              "source tree", file=sys.stderr)
+        return 2
+    sys.path.insert(0, os.path.dirname(script))
+    bench = runpy.run_path(script, run_name="facelinked_bench")
+    return bench["main"](argv)
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["bench"]:
+        return cmd_bench(argv[1:])
     parser = argparse.ArgumentParser(prog="python3 -m facelinked", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -126,10 +161,18 @@ def main(argv=None):
     p.add_argument("--elevation", type=float, default=30.0)
     p.add_argument("--parallel", action="store_true", help="parallel projection")
     p.add_argument("--step", type=float, default=0.0,
-                   help="longest integration step (world units; 0 = diagonal/1000)")
+                   help="sample distance (world units; 0 = diagonal/500 on the GPU, "
+                        "diagonal/1000 on the CPU)")
     p.add_argument("--opacity-scale", type=float, default=1.0,
                    help="multiplies the scalar opacity unit distance (larger = more transparent)")
+    p.add_argument("--interpolation", default="auto", choices=sorted(scene.INTERPOLATION),
+                   help="auto (default: cell for cell data, linear for point data), cell, linear "
+                        "or meanvalue (3D mean value coordinates, sampled)")
+    p.add_argument("--integration", default="pre", choices=sorted(scene.INTEGRATION),
+                   help="pre (pre-integrated, default) or sampled")
     p.set_defaults(func=cmd_render)
+    sub.add_parser("bench", help="speed against error of every mode beside VTK's mappers "
+                                 "(bench --help for its options)")
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -623,9 +623,9 @@ bool NextExitCandidate(inout uint f, inout bool side, uint entryFace, uint avoid
 // the polygons (interior before boundary), or in a non-convex cell the
 // nearest crossing ahead whose polygon holds the point.
 bool ChooseExit(vec3 o, vec3 v, uint entryFace, bool entrySide, float t, float tol,
-  uint avoidA, uint avoidB, out uint exitFace, out bool exitSide, out float exitT)
+  uint avoidA, uint avoidB, bool polygonExits, out uint exitFace, out bool exitSide, out float exitT)
 {
-  bool nonConvex = CellIsNonConvex(entryFace, entrySide);
+  bool nonConvex = polygonExits || CellIsNonConvex(entryFace, entrySide);
   float minT = Infinity;
   float secondT = Infinity;
   uint f = entryFace;
@@ -728,6 +728,16 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
   float t = tStart;
   uint zeroA = NoFace, zeroB = NoFace; // faces crossed since t last advanced
   int zeroSteps = 0;
+  // Cycles: in float32 the planes of warped faces need not agree where a
+  // ray runs nearly along them, and the walk can zig-zag between the cells
+  // around such a face, crossing their planes outside their polygons with t
+  // creeping forward, until the crossing bound gives the ray up (seen: rays
+  // parallel to the z axis in perturbed hexahedra, 10 of 25,600 at
+  // perturbation 0.2). A face crossed again within four steps reveals it;
+  // the next 16 exits are then chosen as in a non-convex cell: the nearest
+  // crossing whose polygon holds the hit point.
+  uint recent0 = NoFace, recent1 = NoFace, recent2 = NoFace, recent3 = NoFace;
+  int polygonSteps = 0;
   // The exit scalar of one segment is the entry scalar of the next (same
   // face, same point): carried over so that each polygon interpolation runs
   // once per crossing, not twice.
@@ -743,7 +753,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
     uint exitFace;
     bool exitSide;
     float exitT;
-    if (!ChooseExit(o, v, entryFace, entrySide, t, tol, zeroA, zeroB, exitFace, exitSide, exitT))
+    if (!ChooseExit(o, v, entryFace, entrySide, t, tol, zeroA, zeroB, polygonSteps > 0, exitFace,
+          exitSide, exitT))
     {
       return false;
     }
@@ -811,6 +822,18 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tN
         haveEntryScalar = false; // the next entry point moved
       }
     }
+    if (exitFace == recent0 || exitFace == recent1 || exitFace == recent2 || exitFace == recent3)
+    {
+      polygonSteps = 16;
+    }
+    else if (polygonSteps > 0)
+    {
+      --polygonSteps;
+    }
+    recent3 = recent2;
+    recent2 = recent1;
+    recent1 = recent0;
+    recent0 = exitFace;
     t = tExit;
     tEnd = tExit;
     if (IsBoundary(exitFace) || tExit >= tFar || acc.a >= 0.995)

@@ -1,0 +1,296 @@
+#!/usr/bin/python3
+"""Numerical stability report: generated hard cases, each traced by the CPU
+tracer (vtkFaceLinkedRayTracer, double) with at least --rays rays and
+rendered by the GPU mapper with at least as many pixel rays.
+
+    python3 -m facelinked bench --stability [--rays 100000] [--out DIR] [--quick]
+
+Every case fills an axis-aligned box exactly, so the exact chord of any ray
+is the box chord (computed independently, in closed form). Per case:
+  - CPU: rays that could not be completed, of them those that hit the step
+    bound, and the chord error |sum of segment lengths - exact chord| /
+    diagonal (median, 99th percentile, max). Rays lying in a face plane of
+    the box have no well-defined chord and are not compared. A grazing
+    ray's chord moves by e / sine for a positional error e where it enters
+    or leaves (sine of the angle with the box face): the bound is asserted
+    on the error times that sine, as in the tests.
+  - GPU: two views of --gpu-size^2 pixel rays each (an oblique perspective
+    view, and a parallel view whose pixel rays run along lattice lines:
+    through vertices and edges): incomplete (magenta) rays, and the image
+    error (RMSE, max over RGB) against the CPU reference of the same view.
+
+Rays per case: a quarter through mesh vertices, a quarter along cell
+edges, a quarter grazing faces (offsets 0, 1e-12, -1e-9, 1e-6 off the
+face plane), a quarter random through the bounds.
+"""
+
+import argparse
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, os.path.join(ROOT, "Testing", "Python"))
+
+import facelinked  # noqa: E402
+import facelinked_meshes as M  # noqa: E402
+from facelinked import scene  # noqa: E402
+from fltest import build  # noqa: E402
+
+# Asserted bounds: chord error x boundary sine, relative to the diagonal
+# (the tests use the same), plus 100 units in the last place of the
+# coordinates for meshes far from the origin (at an offset of 1e6 a double
+# coordinate alone is uncertain by 1.2e-10, and the reference chord is
+# computed from such coordinates); GPU against CPU RMSE (8-bit output:
+# ~0.0015 is quantization alone).
+CHORD_BOUND = 1e-9
+ULPS = 100
+GPU_RMSE_BOUND = 0.006
+
+
+def sliver_mesh(n=6, jitter=1e-4, seed=3):
+    """vtkDelaunay3D of an (n+1)^3 lattice of the unit box whose interior
+    points are jittered by `jitter`: lattice points are cospherical, so the
+    Delaunay tetrahedra include many slivers (near-zero volume)."""
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkPolyData
+    from vtkmodules.vtkFiltersCore import vtkDelaunay3D
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+
+    g = np.stack(np.meshgrid(*(np.linspace(0, 1, n + 1),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    rng = np.random.default_rng(seed)
+    interior = np.all((g > 1e-9) & (g < 1 - 1e-9), axis=1)
+    g[interior] += jitter * rng.uniform(-1, 1, size=(interior.sum(), 3))
+    pts = vtkPoints()
+    pts.SetData(numpy_to_vtk(g, deep=True))
+    pd = vtkPolyData()
+    pd.SetPoints(pts)
+    d = vtkDelaunay3D()
+    d.SetInputData(pd)
+    d.Update()
+    out = d.GetOutput()
+    return M._attach_scalars(out)
+
+
+def cases(quick):
+    n = 4 if quick else 8
+    return [
+        ("hex lattice (vertex, edge, grazing rays)", lambda: M.hex_block(n, n, n)),
+        ("hanging nodes (coplanar faces)", M.hanging_node_mesh),
+        ("non-planar quads, perturbation 0.05", lambda: M.perturbed_hex_block(n, 0.05, seed=1)),
+        ("non-planar quads, perturbation 0.2", lambda: M.perturbed_hex_block(n, 0.2, seed=2)),
+        ("near-degenerate faces (perturbation 0.45)", lambda: M.perturbed_hex_block(n, 0.45, seed=3)),
+        ("slivers (Delaunay of a jittered lattice)", lambda: sliver_mesh(4 if quick else 6)),
+        ("Voronoi, scale 1e-6", lambda: M.transformed(M.voronoi_box(60, seed=2), scale=1e-6)),
+        ("Voronoi, scale 1e6", lambda: M.transformed(M.voronoi_box(60, seed=2), scale=1e6)),
+        ("Voronoi, offset 1e6", lambda: M.transformed(M.voronoi_box(60, seed=2),
+                                                      offset=(1e6, -1e6, 1e6))),
+    ]
+
+
+def hard_rays(grid, rng, count):
+    """(origins, directions, kinds): vertex, edge, grazing and random rays,
+    count / 4 each, starting two diagonals before their target point."""
+    pts = np.array([grid.GetPoint(i) for i in range(grid.GetNumberOfPoints())])
+    b = np.array(grid.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    q = count // 4
+    targets, dirs, kinds = [], [], []
+
+    def unit(v):
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    # Vertices.
+    targets.append(pts[rng.integers(len(pts), size=q)])
+    dirs.append(unit(rng.normal(size=(q, 3))))
+    kinds += ["vertex"] * q
+    # Edges and faces of random cells.
+    ncells = grid.GetNumberOfCells()
+    edge_t, edge_d, graze_t, graze_d = [], [], [], []
+    cell_ids = rng.integers(ncells, size=q)
+    for c in cell_ids:
+        cell = grid.GetCell(int(c))
+        e = cell.GetEdge(int(rng.integers(cell.GetNumberOfEdges())))
+        a, bb = pts[e.GetPointId(0)], pts[e.GetPointId(1)]
+        edge_t.append(a + rng.uniform() * (bb - a))
+        edge_d.append(bb - a)
+        face = cell.GetFace(int(rng.integers(cell.GetNumberOfFaces())))
+        fq = pts[[face.GetPointId(k) for k in range(face.GetNumberOfPoints())]]
+        nrm = np.cross(fq[1] - fq[0], fq[2] - fq[0])
+        nrm /= max(np.linalg.norm(nrm), 1e-300)
+        u = np.cross(nrm, rng.normal(size=3))
+        u /= np.linalg.norm(u)
+        graze_t.append(fq.mean(axis=0))
+        graze_d.append(u + rng.choice([0.0, 1e-12, -1e-9, 1e-6]) * nrm)
+    targets += [np.array(edge_t), np.array(graze_t)]
+    dirs += [unit(np.array(edge_d)), unit(np.array(graze_d))]
+    kinds += ["edge"] * q + ["grazing"] * q
+    # Random.
+    r = count - 3 * q
+    targets.append(lo + (hi - lo) * rng.uniform(-0.05, 1.05, size=(r, 3)))
+    dirs.append(unit(rng.normal(size=(r, 3))))
+    kinds += ["random"] * r
+    t, d = np.concatenate(targets), np.concatenate(dirs)
+    return t - 2.0 * diag * d, d, np.array(kinds)
+
+
+def box_chords(o, v, lo, hi):
+    """Exact chords of o + t v (t >= 0) through the box, with the sines at
+    entry and exit; NaN for rays lying in a face plane of the box."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (lo - o) / v
+        b = (hi - o) / v
+    tlo, thi = np.minimum(a, b), np.maximum(a, b)
+    parallel = v == 0.0
+    inside = (o >= lo) & (o <= hi)
+    tlo = np.where(parallel, np.where(inside, -np.inf, np.inf), tlo)
+    thi = np.where(parallel, np.where(inside, np.inf, -np.inf), thi)
+    t0 = np.maximum(tlo.max(axis=1), 0.0)
+    t1 = thi.min(axis=1)
+    chord = np.maximum(t1 - t0, 0.0)
+    s0 = np.abs(v[np.arange(len(v)), np.argmax(tlo, axis=1)])
+    s1 = np.abs(v[np.arange(len(v)), np.argmin(thi, axis=1)])
+    in_plane = np.any(parallel & ((o == lo) | (o == hi)), axis=1)
+    chord[in_plane] = np.nan
+    return chord, np.where(chord > 0, s0, 1.0), np.where(chord > 0, s1, 1.0)
+
+
+def cpu_part(grid, rays, seed):
+    from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkIdList
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    tracer = facelinked.vtkFaceLinkedRayTracer()
+    tracer.SetInputData(grid)
+    b = np.array(grid.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    o, d, kinds = hard_rays(grid, np.random.default_rng(seed), rays)
+    exact, s0, s1 = box_chords(o, d, lo, hi)
+    totals = np.full(len(o), np.nan)
+    incomplete = step_bound = 0
+    cells, ts = vtkIdList(), vtkDoubleArray()
+    t0 = time.perf_counter()
+    for i in range(len(o)):
+        n = tracer.TraceRay(o[i].tolist(), d[i].tolist(), cells, ts)
+        if n < 0:
+            incomplete += 1
+            step_bound += int("step" in tracer.GetLastError().lower())
+            continue
+        if n > 0:
+            seg = vtk_to_numpy(ts).reshape(-1, 2)
+            totals[i] = float((seg[:, 1] - seg[:, 0]).sum())
+        else:
+            totals[i] = 0.0
+    seconds = time.perf_counter() - t0
+    ok = ~np.isnan(totals) & ~np.isnan(exact)
+    err = np.abs(totals[ok] - exact[ok]) / diag
+    weighted = err * np.minimum(s0[ok], s1[ok])
+    bound = CHORD_BOUND + ULPS * float(np.spacing(np.abs(b).max())) / diag
+    return {"bound": bound, "rays": len(o), "incomplete": incomplete, "step_bound": step_bound,
+            "compared": int(ok.sum()), "median": float(np.median(err)),
+            "p99": float(np.percentile(err, 99)), "max": float(err.max()),
+            "max_x_sine": float(weighted.max()), "seconds": seconds,
+            "worst_kind": str(kinds[ok][np.argmax(weighted)])}
+
+
+def gpu_part(grid, size):
+    """Two views: oblique perspective, and parallel along the lattice lines."""
+    out = build(grid)[0].GetOutput()
+    lo_s, hi_s = scene.array_range(out, "pscalar", "point")
+    b = np.array(out.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    prop = scene.default_property(lo_s, hi_s, diag / 6.0)
+    results = []
+    for view in ("oblique", "lattice"):
+        ren = scene.default_renderer(out, 33.0, 27.0)
+        if view == "lattice":
+            cam = ren.GetActiveCamera()
+            c = 0.5 * (lo + hi)
+            cam.SetParallelProjection(True)
+            cam.SetFocalPoint(*c)
+            cam.SetPosition(c[0], c[1], c[2] + 3.0 * diag)
+            cam.SetViewUp(0, 1, 0)
+            # Pixel centres on the lattice lines where the mesh has them.
+            cam.SetParallelScale(0.5 * (hi[1] - lo[1]) * 1.02)
+            cam.SetClippingRange(diag, 5.0 * diag)
+        win = facelinked.vtkFaceLinkedEGLRenderWindow()
+        gpu, mapper, _ = scene.gpu_image(out, ren, prop, size, size, "pscalar", "point", window=win)
+        image, ref = scene.reference_image(out, ren, prop, size, size, "pscalar", "point")
+        cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+        diff = np.abs(gpu - cpu)
+        results.append({"view": view, "rays": size * size,
+                        "incomplete": mapper.GetNumberOfIncompleteRays(),
+                        "cpu_incomplete": ref.GetNumberOfIncompleteRays(),
+                        "rmse": float(np.sqrt((diff ** 2).mean())), "max": float(diff.max())})
+        ren.RemoveAllViewProps()
+        win.RemoveRenderer(ren)
+        win.Finalize()
+    return results
+
+
+def main(args=None):
+    if args is None or not hasattr(args, "rays"):
+        ap = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+        ap.add_argument("--rays", type=int, default=100000)
+        ap.add_argument("--gpu-size", type=int, default=320)
+        ap.add_argument("--out", default="bench-results")
+        ap.add_argument("--quick", action="store_true")
+        args = ap.parse_args([] if args is None else None)
+    rays = getattr(args, "rays", 100000)
+    gpu_size = getattr(args, "gpu_size", 320)
+    if args.quick:
+        rays, gpu_size = 4000, 64
+    os.makedirs(args.out, exist_ok=True)
+    lines = [f"CPU: {rays:,} rays per case; GPU: 2 views of {gpu_size}x{gpu_size} pixel rays.", "",
+             "| case | cells | CPU incomplete | step bound | chord error / diagonal: median | "
+             "99th pct | max | max x sine | GPU incomplete | GPU vs CPU RMSE | max |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    failures = []
+    started = time.perf_counter()
+    for i, (name, make) in enumerate(cases(args.quick)):
+        grid = make()
+        f, _ = build(grid)
+        if not f.GetBuildSucceeded():
+            failures.append(f"{name}: the build failed: {f.GetLastError()}")
+            continue
+        out = f.GetOutput()
+        cpu = cpu_part(out, rays, seed=100 + i)
+        gpu = gpu_part(grid, gpu_size)
+        g_inc = sum(g["incomplete"] for g in gpu) + sum(g["cpu_incomplete"] for g in gpu)
+        g_rmse = max(g["rmse"] for g in gpu)
+        g_max = max(g["max"] for g in gpu)
+        lines.append(f"| {name} | {out.GetNumberOfCells():,} | {cpu['incomplete']} | "
+                     f"{cpu['step_bound']} | {cpu['median']:.1e} | {cpu['p99']:.1e} | "
+                     f"{cpu['max']:.1e} | {cpu['max_x_sine']:.1e} | {g_inc} | {g_rmse:.4f} | "
+                     f"{g_max:.3f} |")
+        print(lines[-1], f"({cpu['seconds']:.1f} s CPU trace)", flush=True)
+        if cpu["incomplete"]:
+            failures.append(f"{name}: {cpu['incomplete']} incomplete CPU rays")
+        if cpu["max_x_sine"] > cpu["bound"]:
+            failures.append(f"{name}: chord error x sine {cpu['max_x_sine']:.1e} > {cpu['bound']:.1e} "
+                            f"({cpu['worst_kind']} ray)")
+        if g_inc:
+            failures.append(f"{name}: {g_inc} incomplete GPU/CPU pixel rays")
+        if g_rmse > GPU_RMSE_BOUND:
+            failures.append(f"{name}: GPU RMSE {g_rmse:.4f} > {GPU_RMSE_BOUND}")
+    lines += ["", f"Bounds asserted: 0 incomplete rays, chord error x sine <= {CHORD_BOUND:g} "
+              f"(+ {ULPS} ulps of the coordinates / diagonal: 1.3e-8 at offset 1e6), "
+              f"GPU RMSE <= {GPU_RMSE_BOUND}. Run took {(time.perf_counter() - started) / 60:.1f} min."]
+    with open(os.path.join(args.out, "stability.md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    for f in failures:
+        print("FAIL:", f)
+    print(f"wrote {os.path.join(args.out, 'stability.md')}:",
+          "FAILED" if failures else "all bounds hold")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
