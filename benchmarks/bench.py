@@ -394,10 +394,11 @@ def write_outputs(rows, args, device, seconds):
                          f"{fmt(r.get('ratio_to_default'), '.2f')} | {fmt(r.get('rmse'), '.4f')} | "
                          f"{fmt(r.get('max_error'), '.3f')} | {fmt(r.get('psnr'), '.1f')} | {mem} | "
                          f"{r.get('incomplete', '')} |")
-        refs = {r["size"]: (r["reference_step"], r["reference_error", "reference_max_change"]) for r in sub}
+        refs = {r["size"]: (r["reference_step"], r["reference_error"], r["reference_max_change"])
+                for r in sub}
         lines += ["", "Reference: " + "; ".join(
-            f"{s}: mean value sampled at {st}, estimated error {e:.1e}" for s, (st, e) in refs.items()),
-            ""]
+            f"{s}: mean value sampled at {st}, estimated RMSE error {e:.1e} (last halving changed "
+            f"a pixel by at most {m:.1e})" for s, (st, e, m) in refs.items()), ""]
         plot(sub, os.path.join(args.out, f"{name}.png"), name)
     with open(os.path.join(args.out, "bench.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
