@@ -10,10 +10,15 @@ is the box chord (computed independently, in closed form). Per case:
   - CPU: rays that could not be completed, of them those that hit the step
     bound, and the chord error |sum of segment lengths - exact chord| /
     diagonal (median, 99th percentile, max). Rays lying in a face plane of
-    the box have no well-defined chord and are not compared. A grazing
-    ray's chord moves by e / sine for a positional error e where it enters
-    or leaves (sine of the angle with the box face): the bound is asserted
-    on the error times that sine, as in the tests.
+    the box have no well-defined chord and are not compared. A ray grazing
+    the box changes its chord a lot for a tiny move (a ray 3.5e-9 above a
+    face, tilted 1e-9 towards it, has chord 0 while a ray 4e-9 lower has
+    0.58): the asserted bound is a backward error. The tracer's chord must
+    be the exact chord of some ray within delta of the given one, up to
+    1e-9 of the diagonal, where delta = 1e-9 of the diagonal plus 100 units
+    in the last place of the coordinates (at an offset of 1e6 a double
+    coordinate alone is uncertain by 1.2e-10). The spread is taken over the
+    six rays moved by delta along the axes.
   - GPU: two views of --gpu-size^2 pixel rays each (an oblique perspective
     view, and a parallel view whose pixel rays run along lattice lines:
     through vertices and edges): incomplete (magenta) rays, and the image
@@ -41,12 +46,8 @@ import facelinked_meshes as M  # noqa: E402
 from facelinked import scene  # noqa: E402
 from fltest import build  # noqa: E402
 
-# Asserted bounds: chord error x boundary sine, relative to the diagonal
-# (the tests use the same), plus 100 units in the last place of the
-# coordinates for meshes far from the origin (at an offset of 1e6 a double
-# coordinate alone is uncertain by 1.2e-10, and the reference chord is
-# computed from such coordinates); GPU against CPU RMSE (8-bit output:
-# ~0.0015 is quantization alone).
+# Asserted bounds: backward chord error (see the module comment) and GPU
+# against CPU RMSE (8-bit output: ~0.0015 is quantization alone).
 CHORD_BOUND = 1e-9
 ULPS = 100
 GPU_RMSE_BOUND = 0.006
@@ -83,7 +84,10 @@ def cases(quick):
         ("hanging nodes (coplanar faces)", M.hanging_node_mesh),
         ("non-planar quads, perturbation 0.05", lambda: M.perturbed_hex_block(n, 0.05, seed=1)),
         ("non-planar quads, perturbation 0.2", lambda: M.perturbed_hex_block(n, 0.2, seed=2)),
-        ("near-degenerate faces (perturbation 0.45)", lambda: M.perturbed_hex_block(n, 0.45, seed=3)),
+        ("non-planar quads, perturbation 0.25 (the fold limit)",
+         lambda: M.perturbed_hex_block(n, 0.25, seed=3)),
+        ("near-degenerate faces (Voronoi of a lattice jittered by 1e-5)",
+         lambda: M.near_degenerate_voronoi(3 if quick else 5, 1e-5)),
         ("slivers (Delaunay of a jittered lattice)", lambda: sliver_mesh(4 if quick else 6)),
         ("Voronoi, scale 1e-6", lambda: M.transformed(M.voronoi_box(60, seed=2), scale=1e-6)),
         ("Voronoi, scale 1e6", lambda: M.transformed(M.voronoi_box(60, seed=2), scale=1e6)),
@@ -188,14 +192,26 @@ def cpu_part(grid, rays, seed):
             totals[i] = 0.0
     seconds = time.perf_counter() - t0
     ok = ~np.isnan(totals) & ~np.isnan(exact)
-    err = np.abs(totals[ok] - exact[ok]) / diag
-    weighted = err * np.minimum(s0[ok], s1[ok])
-    bound = CHORD_BOUND + ULPS * float(np.spacing(np.abs(b).max())) / diag
-    return {"bound": bound, "rays": len(o), "incomplete": incomplete, "step_bound": step_bound,
+    abs_err = np.abs(totals[ok] - exact[ok])
+    err = abs_err / diag
+    # Backward error: the spread of the exact chords of the rays moved by
+    # delta along each axis.
+    delta = CHORD_BOUND * diag + ULPS * float(np.spacing(np.abs(b).max()))
+    spread = np.zeros(int(ok.sum()))
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            moved = o[ok].copy()
+            moved[:, axis] += sign * delta
+            c, _, _ = box_chords(moved, d[ok], lo, hi)
+            spread = np.maximum(spread, np.nan_to_num(np.abs(c - exact[ok]), nan=np.inf))
+    beyond = np.maximum(abs_err - spread, 0.0) / diag
+    violations = beyond > CHORD_BOUND
+    return {"rays": len(o), "incomplete": incomplete, "step_bound": step_bound,
             "compared": int(ok.sum()), "median": float(np.median(err)),
             "p99": float(np.percentile(err, 99)), "max": float(err.max()),
-            "max_x_sine": float(weighted.max()), "seconds": seconds,
-            "worst_kind": str(kinds[ok][np.argmax(weighted)])}
+            "beyond": float(beyond.max()), "violations": int(violations.sum()),
+            "seconds": seconds,
+            "worst_kind": str(kinds[ok][np.argmax(beyond)])}
 
 
 def gpu_part(grid, size):
@@ -250,8 +266,9 @@ def main(args=None):
     os.makedirs(args.out, exist_ok=True)
     lines = [f"CPU: {rays:,} rays per case; GPU: 2 views of {gpu_size}x{gpu_size} pixel rays.", "",
              "| case | cells | CPU incomplete | step bound | chord error / diagonal: median | "
-             "99th pct | max | max x sine | GPU incomplete | GPU vs CPU RMSE | max |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "99th pct | max | beyond the conditioning: max | rays beyond the bound | "
+             "GPU incomplete | GPU vs CPU RMSE | max |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     failures = []
     started = time.perf_counter()
     for i, (name, make) in enumerate(cases(args.quick)):
@@ -268,20 +285,23 @@ def main(args=None):
         g_max = max(g["max"] for g in gpu)
         lines.append(f"| {name} | {out.GetNumberOfCells():,} | {cpu['incomplete']} | "
                      f"{cpu['step_bound']} | {cpu['median']:.1e} | {cpu['p99']:.1e} | "
-                     f"{cpu['max']:.1e} | {cpu['max_x_sine']:.1e} | {g_inc} | {g_rmse:.4f} | "
+                     f"{cpu['max']:.1e} | {cpu['beyond']:.1e} | {cpu['violations']} | {g_inc} | "
+                     f"{g_rmse:.4f} | "
                      f"{g_max:.3f} |")
         print(lines[-1], f"({cpu['seconds']:.1f} s CPU trace)", flush=True)
         if cpu["incomplete"]:
             failures.append(f"{name}: {cpu['incomplete']} incomplete CPU rays")
-        if cpu["max_x_sine"] > cpu["bound"]:
-            failures.append(f"{name}: chord error x sine {cpu['max_x_sine']:.1e} > {cpu['bound']:.1e} "
-                            f"({cpu['worst_kind']} ray)")
+        if cpu["violations"]:
+            failures.append(f"{name}: {cpu['violations']} rays' chords are off by more than "
+                            f"{CHORD_BOUND:g} of the diagonal beyond their conditioning "
+                            f"(worst {cpu['beyond']:.1e}, a {cpu['worst_kind']} ray)")
         if g_inc:
             failures.append(f"{name}: {g_inc} incomplete GPU/CPU pixel rays")
         if g_rmse > GPU_RMSE_BOUND:
             failures.append(f"{name}: GPU RMSE {g_rmse:.4f} > {GPU_RMSE_BOUND}")
-    lines += ["", f"Bounds asserted: 0 incomplete rays, chord error x sine <= {CHORD_BOUND:g} "
-              f"(+ {ULPS} ulps of the coordinates / diagonal: 1.3e-8 at offset 1e6), "
+    lines += ["", f"Bounds asserted: 0 incomplete rays, chord error within {CHORD_BOUND:g} of "
+              f"the diagonal of the exact chord of a ray moved by at most delta "
+              f"({CHORD_BOUND:g} of the diagonal + {ULPS} ulps of the coordinates), "
               f"GPU RMSE <= {GPU_RMSE_BOUND}. Run took {(time.perf_counter() - started) / 60:.1f} min."]
     with open(os.path.join(args.out, "stability.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")

@@ -13,7 +13,8 @@ PKGS=(
   libosmesa6-dev xvfb xauth                   # X fallback for pvbatch / GUI checks
   libopenmpi-dev openmpi-bin                  # ParaView's VTK links MPI
   python3-pytest python3-numpy
-  openfoam openfoam-examples                  # fixture generation (polyDualMesh, laplacianFoam)
+  python3-matplotlib                          # the benchmark's speed-against-error plots
+  openfoam openfoam-examples                  # fixtures and bench datasets (polyDualMesh, laplacianFoam, snappyHexMesh)
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -28,3 +28,18 @@ if (FACELINKED_XVFB_RUN)
     ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data/public"
     TIMEOUT 600)
 endif ()
+
+# Reduced versions of the benchmark and of the stability report (the full
+# ones: python3 -m facelinked bench [--stability]): they assert their bounds
+# and exit non-zero when one fails.
+add_test(NAME bench.quick
+  COMMAND "${FACELINKED_SYSTEM_PYTHON}" "${CMAKE_SOURCE_DIR}/benchmarks/bench.py" --quick
+    --out "${CMAKE_CURRENT_BINARY_DIR}/bench-quick" --cache "${CMAKE_CURRENT_BINARY_DIR}/bench-cache"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+add_test(NAME bench.stability_quick
+  COMMAND "${FACELINKED_SYSTEM_PYTHON}" "${CMAKE_SOURCE_DIR}/benchmarks/bench.py" --stability --quick
+    --out "${CMAKE_CURRENT_BINARY_DIR}/bench-quick"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(bench.quick bench.stability_quick PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH}"
+  TIMEOUT 900)

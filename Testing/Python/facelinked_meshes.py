@@ -590,7 +590,7 @@ def _merge_points(P, tol):
     return P[uniq], new_id
 
 
-def voronoi_box(n_seeds, seed=0):
+def voronoi_box(n_seeds, seed=0, seeds=None):
     """Voronoi cells of n_seeds uniform random points in [0,1]^3, clipped to
     the box, as conforming VTK_POLYHEDRON cells (cell i belongs to seed i).
 
@@ -601,9 +601,13 @@ def voronoi_box(n_seeds, seed=0):
     interior face appears in exactly its two cells with the same point set
     and opposite orientation, every boundary face lies on the box, every
     cell is closed, and the volumes sum to 1.  Points are random from
-    numpy's default_rng(seed); n_seeds = 500 takes about 2 s."""
-    rng = np.random.default_rng(seed)
-    seeds = rng.random((n_seeds, 3))
+    numpy's default_rng(seed), or the given (n, 3) `seeds` in [0,1]^3;
+    n_seeds = 500 takes about 2 s."""
+    if seeds is None:
+        rng = np.random.default_rng(seed)
+        seeds = rng.random((n_seeds, 3))
+    seeds = np.asarray(seeds, dtype=float)
+    n_seeds = len(seeds)
     eps, tol = 1e-12, 1e-9
     dist2 = ((seeds[:, None, :] - seeds[None, :, :]) ** 2).sum(axis=2)
     raw = []
@@ -659,6 +663,17 @@ def _check_voronoi(P, cells, cell_labels):
 # --------------------------------------------------------------------------
 # Transformations
 # --------------------------------------------------------------------------
+
+def near_degenerate_voronoi(n=4, jitter=1e-5, seed=0):
+    """Voronoi cells of an n^3 lattice of cell centres jittered by `jitter`
+    (relative to the spacing): a lattice's Voronoi vertices are shared by 8
+    cells, and the jitter splits each into a cluster of vertices about
+    jitter apart, so the cells get faces and edges of that tiny size
+    (near-degenerate faces) next to faces of ordinary size."""
+    rng = np.random.default_rng(seed)
+    c = (np.stack(np.meshgrid(*(np.arange(n),) * 3, indexing="ij"), -1).reshape(-1, 3) + 0.5) / n
+    return voronoi_box(len(c), seeds=c + (jitter / n) * rng.uniform(-1, 1, size=c.shape))
+
 
 def transformed(grid, scale=1.0, offset=(0.0, 0.0, 0.0)):
     """Deep copy with points p -> p * scale + offset (float64), arrays kept.
