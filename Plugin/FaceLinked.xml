@@ -44,11 +44,44 @@
                             default_values="0">
         <DoubleRangeDomain name="range" min="0" />
         <Documentation>
-          Sampling step of point scalars along each cell segment, in world
-          units; 0 means 1/500 of the grid's diagonal. Cell scalars are
-          integrated exactly and ignore it.
+          Sampling step in world units, for Sampled integration and for Mean
+          Value interpolation; 0 means 1/500 of the grid's diagonal. Cell
+          scalars are integrated exactly and ignore it.
         </Documentation>
       </DoubleVectorProperty>
+      <IntVectorProperty name="FaceLinkedInterpolation"
+                         label="Face-Linked Interpolation"
+                         command="SetInterpolationMode"
+                         number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Automatic" />
+          <Entry value="1" text="Cell Constant" />
+          <Entry value="2" text="Segment Linear" />
+          <Entry value="3" text="Mean Value" />
+        </EnumerationDomain>
+        <Documentation>
+          How the scalar varies inside a cell. Automatic: Cell Constant for
+          cell data, Segment Linear for point data (values on the entry and
+          exit faces, linear between). Mean Value: 3D mean value coordinates
+          inside the cell, sampled (slower). A mode the array cannot serve
+          falls back to Automatic with a warning.
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="FaceLinkedIntegration"
+                         label="Face-Linked Integration"
+                         command="SetIntegrationMode"
+                         number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Pre-Integrated" />
+          <Entry value="1" text="Sampled" />
+        </EnumerationDomain>
+        <Documentation>
+          Pre-Integrated: each linear piece exactly (partial pre-integration).
+          Sampled: midpoint samples every sample distance.
+        </Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="FaceLinkedMaximumCrossings"
                          label="Face-Linked Maximum Crossings"
                          command="SetMaximumNumberOfCrossings"
@@ -79,6 +112,8 @@
         </ShareProperties>
         <ExposedProperties>
           <PropertyGroup label="Face-Linked Volume">
+            <Property name="FaceLinkedInterpolation" />
+            <Property name="FaceLinkedIntegration" />
             <Property name="FaceLinkedSampleDistance" />
             <Property name="FaceLinkedMaximumCrossings" />
           </PropertyGroup>

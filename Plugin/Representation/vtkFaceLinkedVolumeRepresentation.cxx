@@ -137,6 +137,18 @@ void vtkFaceLinkedVolumeRepresentation::SetMaximumNumberOfCrossings(int n)
   this->MarkModified();
 }
 
+void vtkFaceLinkedVolumeRepresentation::SetInterpolationMode(int mode)
+{
+  this->FaceLinkedMapper->SetInterpolationMode(mode);
+  this->MarkModified();
+}
+
+void vtkFaceLinkedVolumeRepresentation::SetIntegrationMode(int mode)
+{
+  this->FaceLinkedMapper->SetIntegrationMode(mode);
+  this->MarkModified();
+}
+
 void vtkFaceLinkedVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);

@@ -42,6 +42,8 @@ public:
    */
   void SetSampleDistance(double d);
   void SetMaximumNumberOfCrossings(int n);
+  void SetInterpolationMode(int mode);
+  void SetIntegrationMode(int mode);
   ///@}
 
   int ProcessViewRequest(vtkInformationRequestKey* request, vtkInformation* inInfo,

@@ -85,3 +85,28 @@ Render(view)
 SaveScreenshot(out, view, ImageResolution=[320, 240])
 print("representation:", display.GetRepresentationType() if hasattr(display, "GetRepresentationType") else display.Representation)
 print("wrote", out)
+
+# The modes of the representation: mean value interpolation, sampled. On the
+# flange it differs from the default (segment-linear, pre-integrated) by a
+# little (README: RMSE ~2e-4 on the CPU), so the two images must be close
+# but not identical (the property reached the mapper).
+display.FaceLinkedInterpolation = "Mean Value"
+display.FaceLinkedIntegration = "Sampled"
+Render(view)
+out_mvc = out.replace(".png", "_meanvalue.png")
+SaveScreenshot(out_mvc, view, ImageResolution=[320, 240])
+
+
+def _read_png(path):
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    return vtk_to_numpy(r.GetOutput().GetPointData().GetScalars()).astype(float) / 255.0
+
+
+a, b = _read_png(out), _read_png(out_mvc)
+rmse = float(((a - b) ** 2).mean() ** 0.5)
+print(f"mean value sampled against the default: RMSE {rmse:.4f}, max {abs(a - b).max():.3f}")
+assert 0.0 < abs(a - b).max() and rmse < 0.01, rmse
