@@ -480,11 +480,10 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   this->GPUMemoryBytes = static_cast<vtkIdType>(in.GridBytes) + 16 * this->TransferFunctionSize +
     static_cast<vtkIdType>(in.OpacityPrefix.Bytes);
   this->NumberOfPreIntegrationNodes = preIntegrated ? static_cast<int>(in.Optical.X.size()) : 0;
-  if (preIntegrated)
-  {
-    this->GPUMemoryBytes += static_cast<vtkIdType>(
-      4 * 512 * 512 + in.OpticalX.Bytes + in.OpticalY.Bytes);
-  }
+  // What pre-integration holds, while it is allocated (it stays after a
+  // switch to sampling, for a switch back).
+  this->GPUMemoryBytes += static_cast<vtkIdType>(
+    (in.PsiOnGPU ? 4 * 512 * 512 : 0) + in.OpticalX.Bytes + in.OpticalY.Bytes);
 
   // 4. The opaque geometry's depth, so rays stop at it.
   int width = 0, height = 0, x0 = 0, y0 = 0;

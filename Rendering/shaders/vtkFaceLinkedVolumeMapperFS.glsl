@@ -25,7 +25,7 @@ uniform sampler2D uOpaqueDepth;
 uniform int uInterpolation;  // 1 CellConstant, 2 SegmentLinear, 3 MeanValue
 uniform int uPreIntegrated;  // 1: partial pre-integration, 0: sampled
 // Pre-integration (Module/PreIntegration.h): psi over (g_front, g_back),
-// g = x / (1 + x); the piecewise-linear (r, g, b, extinction) nodes.
+// g = sqrt(x) / (1 + sqrt(x)); the piecewise-linear (r, g, b, extinction) nodes.
 uniform sampler2D uPsiTable;
 uniform samplerBuffer uOpticalX; // node scalars, increasing
 uniform samplerBuffer uOpticalY; // (r, g, b, extinction per world unit)
