@@ -149,10 +149,12 @@ inline double MeanValueInterpolate(
     }
     // Ju et al. write the weights with c_i = cos and s_i = sin of the
     // spherical triangle's angle at u_i, s_i = sign(det) sqrt(1 - c_i^2).
-    // That square root of a cancelled difference loses half the digits when
-    // x nears the plane of a triangle (1e-6 error at 1e-6 of the cell size
-    // from a face, measured). The same quantities straight from cross
-    // products keep them: with e_k = u_k x u_(k+1),
+    // That square root of a cancelled difference (and the asin angles) lose
+    // digits as x nears the plane of a triangle: on a unit cube the
+    // published form errs by 8.8e-7 at 1e-6 from a face, 1.8e-5 at 1e-7 and
+    // 0.67 from 1e-10 on (TestFaceLinkedOptics prints it). The same
+    // quantities straight from cross products stay below 5e-16 there: with
+    // e_k = u_k x u_(k+1),
     //   sin theta_(k+2) = |e_k|,  theta_(k+2) = atan2(|e_k|, u_k . u_(k+1)),
     //   c_i = -e_i . e_(i-1) / (|e_i| |e_(i-1)|),
     //   s_i = D / (sin theta_(i+1) sin theta_(i-1)),  D = det[u_0, u_1, u_2],
@@ -168,9 +170,10 @@ inline double MeanValueInterpolate(
     }
     // x in the triangle's plane (D = 0): on the triangle when the arcs span
     // the great circle (h = pi): barycentric coordinates; outside it: no
-    // contribution. (Ju et al. test h ~ pi alone, but pi - h falls like the
-    // square of the distance to the plane: at 1e-9 it already fires 3e-5
-    // away, a visible error.)
+    // contribution. (Ju et al. test pi - h < eps alone, but pi - h falls
+    // faster than the distance to the plane: with eps = 1e-9 it returned the
+    // face's value 1e-6 of the cell size away, an error of 2.2e-6 in a
+    // linear field, measured.)
     const double h = 0.5 * (theta[0] + theta[1] + theta[2]);
     const double D = glm::dot(u[0], e[1]);
     if (std::abs(D) <= 1e-13 || st[0] <= 0.0 || st[1] <= 0.0 || st[2] <= 0.0)

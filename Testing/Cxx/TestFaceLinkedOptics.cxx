@@ -199,6 +199,70 @@ int TestSegments()
   return 0;
 }
 
+// Ju et al.'s published form (angles by 2 asin(|a - b| / 2), sines by
+// sign(det) sqrt(1 - c^2)), with the same plane test as the library: kept
+// here only to measure what the cross-product form buys near a face (the
+// README quotes the numbers this prints).
+double PublishedMeanValue(const CellTriangles& cell, const glm::dvec3& x)
+{
+  const double pi = 3.14159265358979323846;
+  std::vector<glm::dvec3> u(cell.Points.size());
+  std::vector<double> d(u.size());
+  for (std::size_t j = 0; j < u.size(); ++j)
+  {
+    const glm::dvec3 v = cell.Points[j] - x;
+    d[j] = glm::length(v);
+    u[j] = v / d[j];
+  }
+  double sw = 0.0, swf = 0.0;
+  for (std::size_t t = 0; t + 2 < cell.Triangles.size(); t += 3)
+  {
+    const int id[3] = { cell.Triangles[t], cell.Triangles[t + 1], cell.Triangles[t + 2] };
+    double th[3], c[3], sn[3];
+    for (int i = 0; i < 3; ++i)
+    {
+      const glm::dvec3 a = u[id[(i + 1) % 3]], b = u[id[(i + 2) % 3]];
+      th[i] = 2.0 * std::asin(std::min(1.0, glm::length(a - b) / 2.0));
+    }
+    const double h = 0.5 * (th[0] + th[1] + th[2]);
+    const double det = glm::dot(glm::cross(u[id[0]], u[id[1]]), u[id[2]]);
+    if (std::abs(det) <= 1e-13)
+    {
+      if (pi - h < 1e-6)
+      {
+        double w[3], ws = 0.0;
+        for (int i = 0; i < 3; ++i)
+        {
+          w[i] = std::sin(th[i]) * d[id[(i + 2) % 3]] * d[id[(i + 1) % 3]];
+          ws += w[i];
+        }
+        return (w[0] * cell.Values[id[0]] + w[1] * cell.Values[id[1]] + w[2] * cell.Values[id[2]]) / ws;
+      }
+      continue;
+    }
+    bool skip = false;
+    for (int i = 0; i < 3; ++i)
+    {
+      c[i] = 2.0 * std::sin(h) * std::sin(h - th[i]) / (std::sin(th[(i + 1) % 3]) * std::sin(th[(i + 2) % 3])) - 1.0;
+      c[i] = std::max(-1.0, std::min(1.0, c[i]));
+      sn[i] = (det < 0.0 ? -1.0 : 1.0) * std::sqrt(1.0 - c[i] * c[i]);
+      skip = skip || std::abs(sn[i]) <= 1e-9;
+    }
+    if (skip)
+    {
+      continue;
+    }
+    for (int i = 0; i < 3; ++i)
+    {
+      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+      const double w = (th[i] - c[i1] * th[i2] - c[i2] * th[i1]) / (d[id[i]] * std::sin(th[i1]) * sn[i2]);
+      sw += w;
+      swf += w * cell.Values[id[i]];
+    }
+  }
+  return swf / sw;
+}
+
 double Linear(const glm::dvec3& p)
 {
   return 0.3 + 1.7 * p.x - 0.6 * p.y + 2.2 * p.z;
@@ -333,6 +397,21 @@ int TestMeanValue3D()
     const glm::dvec3 x(uni(rng), uni(rng), uni(rng));
     const double v = MeanValueInterpolate(cell, x, scratch);
     CHECK(v >= lo - 1e-12 && v <= hi + 1e-12);
+  }
+  // Near a face: the library's form against the published one, at points
+  // 1e-3 .. 1e-12 of the cell size above the cube's bottom face.
+  for (std::size_t j = 0; j < cell.Points.size(); ++j)
+  {
+    cell.Values[j] = Linear(cell.Points[j]);
+  }
+  for (double dist : { 1e-3, 1e-6, 1e-7, 1e-8, 1e-10, 1e-12 })
+  {
+    const glm::dvec3 x(0.3, 0.45, dist);
+    const double ours = std::abs(MeanValueInterpolate(cell, x, scratch) - Linear(x));
+    const double published = std::abs(PublishedMeanValue(cell, x) - Linear(x));
+    std::cout << "mean value at " << dist << " from a face: error " << ours
+              << " (published sqrt(1 - c^2) form: " << published << ")\n";
+    CHECK(ours < 1e-12);
   }
   return 0;
 }
