@@ -317,7 +317,7 @@ def run(args):
                         reference_error=info["rmse_change"] / 3.0,
                         reference_max_change=info["max_change"])
             default_time = None
-            for label, interp, integ, factor in our_configs(si == 0):
+            for label, interp, integ, factor in our_configs(si == 0 and not args.one_step):
                 mapper = facelinked.vtkFaceLinkedVolumeMapper()
                 assoc = "cell" if interp == "cell" else "point"
                 mapper.SetScalarMode(scene.SCALAR_MODES[assoc])
@@ -453,6 +453,9 @@ def main(argv=None):
     ap.add_argument("--tolerance", type=float, default=1e-3,
                     help="the reference is converged when a halving changes the 99.9th percentile "
                          "pixel by less (max over RGBA)")
+    ap.add_argument("--one-step", action="store_true",
+                    help="one step per sampled mode at every size (the step variants are run "
+                         "at the first size only otherwise)")
     ap.add_argument("--quick", action="store_true",
                     help="CI: the flange at 96 x 96, 2 frames, and assert the bounds")
     ap.add_argument("--stability", action="store_true",
