@@ -555,12 +555,16 @@ def test_mode_matches_cpu_reference(name, interpolation, integration):
     assert mapper.GetLastInterpolationMode() == scene.INTERPOLATION[interpolation]
     image, ref = scene.reference_image(out, ren, prop, w, h, array, assoc,
                                        interpolation=interpolation, integration=integration)
+    assert ref.GetNumberOfIncompleteRays() == 0
     cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
     rmse, p999, worst = compare(gpu, cpu)
     print(f"{name} {interpolation} {integration}: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, "
           f"max {worst:.4f}")
     assert rmse < 0.006
     assert p999 < 0.08
+    # Two empty images would agree too: the volume must be in the picture.
+    background = np.asarray(ren.GetBackground())
+    assert (np.abs(gpu - background).max(axis=2) > 0.05).sum() > 0.05 * w * h
     win.Finalize()
 
 
