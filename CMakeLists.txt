@@ -49,16 +49,18 @@ find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
 # window needs EGL.
 find_package(GLEW REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS EGL)
+# The XML readers switch reparse deferral off in the libexpat VTK uses.
+find_package(EXPAT REQUIRED)
 find_package(glm CONFIG QUIET)
 if (NOT glm_FOUND)
   find_path(GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
 endif ()
 
 set(facelinked_vtk_components
-  CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem RenderingCore
-  RenderingOpenGL2 RenderingVolume)
+  CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem IOXML IOXMLParser
+  RenderingCore RenderingOpenGL2 RenderingVolume)
 set(facelinked_vtk_test_components
-  IOXML IOLegacy FiltersCore FiltersGeneral FiltersGeometry FiltersModeling FiltersSources
+  IOLegacy FiltersCore FiltersGeneral FiltersGeometry FiltersModeling FiltersSources
   TestingCore)
 if (FACELINKED_WRAP_PYTHON)
   list(APPEND facelinked_vtk_components Python WrappingPythonCore)
@@ -109,6 +111,15 @@ vtk_module_build(
   CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/facelinked")
 unset(FACELINKED_MODULE_PASS)
 
+# libexpat's reparse deferral (CVE-2023-52425 fix) breaks VTK 9.2's reading
+# of appended XML data in every process that reads it. FaceLinked's readers
+# fix it in-process; for ParaView, which FaceLinked cannot change from
+# inside, this LD_PRELOAD library fixes every parser of a process, and the
+# launchers below preload it (IO/FaceLinkedExpatFix.c says more).
+add_library(FaceLinkedExpatFix SHARED IO/FaceLinkedExpatFix.c)
+target_link_libraries(FaceLinkedExpatFix PRIVATE ${CMAKE_DL_LIBS})
+install(TARGETS FaceLinkedExpatFix LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+
 # The ParaView plugin: the representation module (Plugin/Representation,
 # the only code that includes ParaView headers) and paraview_add_plugin,
 # which client-server wraps the already built FaceLinked module and the
@@ -142,6 +153,30 @@ if (ParaView_FOUND AND FACELINKED_BUILD_PARAVIEW_PLUGIN)
     TARGET FaceLinked::paraview_plugins)
   set(FACELINKED_PLUGIN_FILE
     "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/${FACELINKED_PLUGIN_SUBDIRECTORY}/FaceLinked/FaceLinked.so")
+  # Launchers: ParaView's programs with the parser fix preloaded and the
+  # plugin on PV_PLUGIN_PATH (ParaView loads it at start-up). One set for the
+  # build tree (the tests), one for the installed tree.
+  set(FACELINKED_LAUNCHERS)
+  foreach (tool IN ITEMS paraview pvbatch pvpython pvserver)
+    set(FACELINKED_TOOL "${tool}")
+    set(FACELINKED_PRELOAD "$<TARGET_FILE:FaceLinkedExpatFix>")
+    set(FACELINKED_PLUGIN_DIR
+      "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/${FACELINKED_PLUGIN_SUBDIRECTORY}/FaceLinked")
+    configure_file(Plugin/facelinked-launcher.in "${CMAKE_BINARY_DIR}/launcher-${tool}.in" @ONLY)
+    file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}/facelinked-${tool}"
+      INPUT "${CMAKE_BINARY_DIR}/launcher-${tool}.in"
+      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+        WORLD_READ WORLD_EXECUTE)
+    set(FACELINKED_PRELOAD
+      "${CMAKE_INSTALL_FULL_LIBDIR}/$<TARGET_FILE_NAME:FaceLinkedExpatFix>")
+    set(FACELINKED_PLUGIN_DIR "${CMAKE_INSTALL_FULL_LIBDIR}/${FACELINKED_PLUGIN_SUBDIRECTORY}/FaceLinked")
+    configure_file(Plugin/facelinked-launcher.in "${CMAKE_BINARY_DIR}/install-launcher-${tool}.in" @ONLY)
+    file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/install-launchers/facelinked-${tool}"
+      INPUT "${CMAKE_BINARY_DIR}/install-launcher-${tool}.in")
+    install(PROGRAMS "${CMAKE_BINARY_DIR}/install-launchers/facelinked-${tool}"
+      DESTINATION "${CMAKE_INSTALL_BINDIR}")
+    list(APPEND FACELINKED_LAUNCHERS "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}/facelinked-${tool}")
+  endforeach ()
 endif ()
 
 # Python: the wrapped classes plus the pure-Python package (CLI, helpers,

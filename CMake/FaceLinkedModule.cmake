@@ -1,8 +1,9 @@
 # The VTK module's build (run by vtk_module_build through the root
-# CMakeLists.txt). Classes live in Filters/ and Rendering/; the core from
+# CMakeLists.txt). Classes live in Filters/, IO/ and Rendering/; the core from
 # Module/ is compiled in as the FaceLinkedCore object library.
 set(classes
   Filters/vtkFaceLinkedGrid
+  IO/vtkFaceLinkedXMLUnstructuredGridReader
   Rendering/vtkFaceLinkedEGLRenderWindow
   Rendering/vtkFaceLinkedRayTracer
   Rendering/vtkFaceLinkedReferenceRenderer
@@ -31,6 +32,7 @@ vtk_module_add_module(FaceLinked::FaceLinkedVTK
 vtk_module_include(FaceLinked::FaceLinkedVTK
   PUBLIC
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/Filters>"
+    "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/IO>"
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/Rendering>")
 get_target_property(facelinked_core_includes FaceLinkedCore INTERFACE_INCLUDE_DIRECTORIES)
 vtk_module_include(FaceLinked::FaceLinkedVTK PRIVATE "$<BUILD_INTERFACE:${facelinked_core_includes}>")
@@ -39,3 +41,7 @@ if (TARGET glm::glm)
 endif ()
 # Headless rendering: EGL, found by the driver (find_package(OpenGL COMPONENTS EGL)).
 vtk_module_link(FaceLinked::FaceLinkedVTK PRIVATE OpenGL::EGL)
+# The XML readers switch libexpat's reparse deferral off through a weak
+# reference (IO/vtkFaceLinkedXMLUnstructuredGridReader.cxx): link the libexpat
+# that VTK's XML parser uses.
+vtk_module_link(FaceLinked::FaceLinkedVTK PRIVATE EXPAT::EXPAT)

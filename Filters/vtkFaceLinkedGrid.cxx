@@ -56,12 +56,14 @@ int vtkFaceLinkedGrid::RequestData(
   this->UpdateProgress(0.0);
   const std::vector<double> points = fla::PointsAsDouble(input);
   facelinked::CellFaces cells;
-  vtkIdType unsupported = 0;
-  fla::ExtractCellFaces(input, points, cells, unsupported, &this->NumberOfGhostCells);
-  if (unsupported > 0)
+  fla::ExtractCounts counts;
+  fla::ExtractCellFaces(input, points, cells, counts);
+  this->NumberOfGhostCells = counts.Ghosts;
+  const vtkIdType unsupported = counts.Unsupported;
+  const std::string left = fla::ExtractWarnings(counts, input->GetNumberOfCells());
+  if (!left.empty())
   {
-    vtkWarningMacro(<< unsupported
-                    << " cells are not linear 3D cells (2D, quadratic, ...) and were skipped.");
+    vtkWarningMacro(<< left);
   }
   this->UpdateProgress(0.2);
 

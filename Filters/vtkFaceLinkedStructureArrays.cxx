@@ -156,17 +156,23 @@ std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid)
 }
 
 void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
-  facelinked::CellFaces& cells, vtkIdType& unsupported, vtkIdType* ghosts)
+  facelinked::CellFaces& cells, ExtractCounts& counts)
 {
   cells.Clear();
   cells.Points = points.data();
   cells.NumberOfPoints = static_cast<std::int64_t>(points.size() / 3);
-  unsupported = 0;
-  if (ghosts)
-  {
-    *ghosts = 0;
-  }
+  counts = ExtractCounts();
+  vtkIdType& unsupported = counts.Unsupported;
   const vtkIdType numCells = grid->GetNumberOfCells();
+  // Polyhedra are read from the Faces / FaceLocations arrays directly, with
+  // every index checked: vtkUnstructuredGrid::GetFaceStream trusts them, and
+  // readers can leave them inconsistent (VTK 9.2's .pvtu reader keeps one
+  // piece's FaceLocations for all pieces' cells).
+  vtkIdTypeArray* faceLocations = grid->GetFaceLocations();
+  vtkIdTypeArray* faceArray = grid->GetFaces();
+  counts.FaceLocations = faceLocations ? faceLocations->GetNumberOfValues() : 0;
+  counts.FacesValues = faceArray ? faceArray->GetNumberOfValues() : 0;
+  const vtkIdType* faceValues = faceArray ? faceArray->GetPointer(0) : nullptr;
   vtkUnsignedCharArray* ghost = grid->GetCellGhostArray();
   const unsigned char notOurs = vtkDataSetAttributes::DUPLICATECELL | vtkDataSetAttributes::HIDDENCELL;
   std::vector<std::int64_t> ids;
@@ -174,10 +180,7 @@ void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& poin
   {
     if (ghost && (ghost->GetValue(c) & notOurs))
     {
-      if (ghosts)
-      {
-        ++*ghosts;
-      }
+      ++counts.Ghosts;
       continue;
     }
     const int type = grid->GetCellType(c);
@@ -185,23 +188,30 @@ void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& poin
     const vtkIdType* pts;
     if (type == VTK_POLYHEDRON)
     {
-      vtkIdType nfaces;
-      const vtkIdType* stream;
-      grid->GetFaceStream(c, nfaces, stream);
-      if (stream == nullptr || nfaces <= 0)
+      cells.BeginCell(c);
+      const vtkIdType end = counts.FacesValues;
+      vtkIdType at = c < counts.FaceLocations ? faceLocations->GetValue(c) : -1;
+      const vtkIdType nfaces = at >= 0 && at < end ? faceValues[at++] : -1;
+      // Check the whole stream before taking any face of it.
+      bool intact = nfaces > 0;
+      for (vtkIdType f = 0, k = at; intact && f < nfaces; ++f)
       {
-        // No face stream: hand an empty cell to the builder, which names it.
-        cells.BeginCell(c);
+        intact = k < end && faceValues[k] >= 0 && faceValues[k] < end - k;
+        k += intact ? faceValues[k] + 1 : 0;
+      }
+      if (!intact)
+      {
+        // An empty cell: the builder skips it and names it.
+        ++counts.BrokenFaceStreams;
         cells.EndCell();
         continue;
       }
-      cells.BeginCell(c);
       for (vtkIdType f = 0; f < nfaces; ++f)
       {
-        const vtkIdType n = *stream++;
-        ids.assign(stream, stream + n);
+        const vtkIdType n = faceValues[at++];
+        ids.assign(faceValues + at, faceValues + at + n);
         cells.AddFace(ids.data(), n);
-        stream += n;
+        at += n;
       }
       cells.EndCell();
       continue;
@@ -247,6 +257,27 @@ void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& poin
     }
     cells.EndCell();
   }
+}
+
+std::string ExtractWarnings(const ExtractCounts& counts, vtkIdType numberOfCells)
+{
+  std::string text;
+  if (counts.Unsupported > 0)
+  {
+    text += std::to_string(counts.Unsupported) +
+      " cells are not linear 3D cells (2D, quadratic, ...) and were skipped. ";
+  }
+  if (counts.BrokenFaceStreams > 0)
+  {
+    text += std::to_string(counts.BrokenFaceStreams) +
+      " polyhedra were skipped: their face streams are missing or run outside the grid's Faces "
+      "array (FaceLocations has " +
+      std::to_string(counts.FaceLocations) + " entries for " + std::to_string(numberOfCells) +
+      " cells, Faces " + std::to_string(counts.FacesValues) +
+      " values; VTK 9.2's .pvtu reader leaves polyhedra so: read the pieces with "
+      "facelinked.read_mesh). ";
+  }
+  return text;
 }
 
 void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3])
@@ -455,13 +486,9 @@ bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
     warnings += "ignoring the attached face-linked structure (" + loadWhy + "); rebuilding it. ";
   }
   facelinked::CellFaces cells;
-  vtkIdType unsupported = 0;
-  ExtractCellFaces(grid, points, cells, unsupported);
-  if (unsupported > 0)
-  {
-    warnings += std::to_string(unsupported) +
-      " cells are not linear 3D cells (2D, quadratic, ...) and were skipped. ";
-  }
+  ExtractCounts counts;
+  ExtractCellFaces(grid, points, cells, counts);
+  warnings += ExtractWarnings(counts, grid->GetNumberOfCells());
   const facelinked::BuildResult r = facelinked::BuildFaceLinkedStructure(cells, s, progress);
   for (const std::string& w : r.Warnings)
   {

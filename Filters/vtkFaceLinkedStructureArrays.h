@@ -36,12 +36,28 @@ extern const int NumberOfStatistics;
 /// The grid's points as doubles (the core's input).
 std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid);
 
-/// Face lists of the grid's supported 3D cells. Counts the unsupported
-/// cells it skipped, and the ghost cells (vtkGhostType DUPLICATECELL or
-/// HIDDENCELL: another piece owns them, so drawing them would count them
-/// twice) it left out.
+/// What ExtractCellFaces left out.
+struct ExtractCounts
+{
+  vtkIdType Unsupported = 0; ///< not linear 3D cells (2D, quadratic, ...): skipped
+  /// Ghost cells (vtkGhostType DUPLICATECELL or HIDDENCELL): another piece
+  /// owns them, so drawing them would count them twice.
+  vtkIdType Ghosts = 0;
+  /// Polyhedra whose face stream is missing or runs outside the grid's
+  /// Faces array (inconsistent FaceLocations / Faces arrays): handed to the
+  /// builder without faces, which skips them.
+  vtkIdType BrokenFaceStreams = 0;
+  vtkIdType FaceLocations = 0, FacesValues = 0; ///< the arrays' sizes, for the message
+};
+
+/// Face lists of the grid's supported 3D cells. Never reads outside the
+/// grid's arrays, however inconsistent they are.
 void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
-  facelinked::CellFaces& cells, vtkIdType& unsupported, vtkIdType* ghosts = nullptr);
+  facelinked::CellFaces& cells, ExtractCounts& counts);
+
+/// One warning sentence per kind of cell ExtractCellFaces left out (ghost
+/// cells excepted: they are expected), or "".
+std::string ExtractWarnings(const ExtractCounts& counts, vtkIdType numberOfCells);
 
 /// A hash of the grid's points and cells (3 numbers: points, cells, hash).
 void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3]);

@@ -1,10 +1,12 @@
 """FaceLinked: face-linked raycasting of polyhedral unstructured grids.
 
 The VTK classes (vtkFaceLinkedGrid, vtkFaceLinkedRayTracer,
-vtkFaceLinkedReferenceRenderer, vtkFaceLinkedEGLRenderWindow) come from the
-wrapped C++ module; the
-helpers in facelinked.scene and the command line (python3 -m facelinked)
-are plain Python on top of them.
+vtkFaceLinkedReferenceRenderer, vtkFaceLinkedVolumeMapper,
+vtkFaceLinkedEGLRenderWindow and the XML readers) come from the wrapped C++
+module. facelinked.read_mesh(path) reads users' meshes (.vtu in any
+encoding, .pvtu, legacy .vtk, OpenFOAM cases); the helpers in
+facelinked.scene and the command line (python3 -m facelinked) are plain
+Python on top of them.
 """
 
 # The wrapped module links against these VTK modules; importing them first
@@ -22,7 +24,9 @@ from .FaceLinkedVTK import (  # noqa: F401
     vtkFaceLinkedRayTracer,
     vtkFaceLinkedReferenceRenderer,
     vtkFaceLinkedVolumeMapper,
+    vtkFaceLinkedXMLUnstructuredGridReader,
 )
+from .reading import MeshError, read_mesh  # noqa: F401  (the reading function for users' files)
 
 import os as _os
 

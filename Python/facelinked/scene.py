@@ -12,8 +12,6 @@ Assumptions (stated, not hidden):
 - Images are composited over the renderer's background (default dark grey).
 """
 
-import os
-
 from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction, vtkImageData
 from vtkmodules.vtkRenderingCore import (
     vtkColorTransferFunction,
@@ -23,6 +21,7 @@ from vtkmodules.vtkRenderingCore import (
 )
 
 from . import vtkFaceLinkedReferenceRenderer
+from .reading import read_mesh  # noqa: F401  (facelinked.read_mesh; kept here for callers of scene)
 
 BACKGROUND = (0.1, 0.1, 0.12)
 
@@ -35,60 +34,6 @@ SCALAR_MODES = {
     "point": 3,  # VTK_SCALAR_MODE_USE_POINT_FIELD_DATA
     "cell": 4,  # VTK_SCALAR_MODE_USE_CELL_FIELD_DATA
 }
-
-
-def read_mesh(path):
-    """Reads a vtkUnstructuredGrid from .vtu, legacy .vtk, or an OpenFOAM
-    case (a directory with system/controlDict, or the controlDict itself;
-    polyhedra are kept as VTK_POLYHEDRON). Raises ValueError with a clear
-    message for anything else."""
-    if not os.path.exists(path):
-        raise ValueError(f"no such file or directory: {path}")
-    lower = path.lower()
-    if lower.endswith(".vtu"):
-        from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
-
-        reader = vtkXMLUnstructuredGridReader()
-    elif lower.endswith(".vtk"):
-        from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
-
-        reader = vtkUnstructuredGridReader()
-    elif os.path.isdir(path) or os.path.basename(path) == "controlDict":
-        return _read_openfoam(path)
-    else:
-        raise ValueError(f"unsupported mesh file (use .vtu, .vtk or an OpenFOAM case): {path}")
-    reader.SetFileName(path)
-    reader.Update()
-    grid = reader.GetOutput()
-    if grid is None or not grid.IsA("vtkUnstructuredGrid"):
-        raise ValueError(f"{path} does not hold an unstructured grid")
-    if grid.GetNumberOfCells() == 0:
-        raise ValueError(f"{path} has no cells (is it a valid mesh file?)")
-    return grid
-
-
-def _read_openfoam(path):
-    from vtkmodules.vtkIOGeometry import vtkOpenFOAMReader
-    from vtkmodules.vtkCommonDataModel import vtkUnstructuredGrid
-
-    control = path if os.path.basename(path) == "controlDict" else os.path.join(path, "system", "controlDict")
-    if not os.path.exists(control):
-        raise ValueError(f"{path} is not an OpenFOAM case (no system/controlDict)")
-    reader = vtkOpenFOAMReader()
-    reader.SetFileName(control)
-    reader.DecomposePolyhedraOff()
-    reader.CreateCellToPointOn()
-    reader.UpdateInformation()
-    times = reader.GetTimeValues()
-    if times is not None and times.GetNumberOfTuples() > 0:
-        reader.UpdateTimeStep(times.GetValue(times.GetNumberOfTuples() - 1))
-    reader.Update()
-    block = reader.GetOutput().GetBlock(0)
-    if block is None or not isinstance(block, vtkUnstructuredGrid):
-        raise ValueError(f"{path}: no internal mesh found")
-    grid = vtkUnstructuredGrid()
-    grid.ShallowCopy(block)
-    return grid
 
 
 def pick_array(grid, name=None):

@@ -23,7 +23,7 @@
 #include "vtkTriangleFilter.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkUnstructuredGridReader.h"
-#include "vtkXMLUnstructuredGridReader.h"
+#include "vtkFaceLinkedXMLUnstructuredGridReader.h"
 #include "vtkXMLUnstructuredGridWriter.h"
 
 #include <algorithm>
@@ -206,7 +206,9 @@ int TestRoundTrip(const std::string& dir)
   writer->SetFileName(file.c_str());
   writer->SetInputConnection(filter->GetOutputPort());
   CHECK(writer->Write() == 1);
-  vtkNew<vtkXMLUnstructuredGridReader> reader;
+  // Appended data (the writer's default): VTK 9.2's own reader reads no
+  // cells from it with a current libexpat; FaceLinked's does.
+  vtkNew<vtkFaceLinkedXMLUnstructuredGridReader> reader;
   reader->SetFileName(file.c_str());
   reader->Update();
   vtkUnstructuredGrid* back = reader->GetOutput();

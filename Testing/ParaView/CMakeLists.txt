@@ -9,7 +9,7 @@ if (FACELINKED_PVBATCH AND DEFINED FACELINKED_PLUGIN_FILE)
       continue ()
     endif ()
     add_test(NAME paraview.plugin_np${np}
-      COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_pv_check.sh" ${np} "${FACELINKED_PLUGIN_FILE}"
+      COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_pv_check.sh" ${np} "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}"
         "${CMAKE_SOURCE_DIR}/Python/facelinked/data/flange.vtu"
         "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline/pv_flange.png"
         "${CMAKE_CURRENT_BINARY_DIR}")
@@ -21,7 +21,7 @@ endif ()
 find_program(FACELINKED_PARAVIEW_GUI paraview)
 if (FACELINKED_PARAVIEW_GUI AND DEFINED FACELINKED_PLUGIN_FILE)
   add_test(NAME paraview.gui_load
-    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_gui_check.sh" "${FACELINKED_PLUGIN_FILE}"
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_gui_check.sh" "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}"
       "${CMAKE_SOURCE_DIR}/Python/facelinked/data/flange.vtu" "${CMAKE_CURRENT_BINARY_DIR}")
   set_tests_properties(paraview.gui_load PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
 endif ()

@@ -1,19 +1,22 @@
-"""Run by the paraview GUI (paraview --script=... --exit, under Xvfb):
-the plugin loads in the GUI and its representation is offered for an
-unstructured grid. Writes 'ok' to the file named by FACELINKED_GUI_RESULT."""
+"""Run by the paraview GUI (facelinked-paraview --script=... --exit, under
+Xvfb): the launcher has loaded the plugin, a .vtu with appended data reads
+whole, and the Face-Linked Volume representation is offered for it. Writes
+'ok' to the file named by FACELINKED_GUI_RESULT, else what failed."""
 
 import os
 
-from paraview.simple import LoadPlugin, Show, XMLUnstructuredGridReader
+import paraview.simple as ps
 
 result = os.environ["FACELINKED_GUI_RESULT"]
 try:
-    LoadPlugin(os.environ["FACELINKED_PLUGIN"], ns=globals())
-    reader = XMLUnstructuredGridReader(FileName=[os.environ["FACELINKED_MESH"]])
-    display = Show(reader)
+    assert hasattr(ps, "FaceLinkedGrid"), "the launcher did not load the FaceLinked plugin"
+    reader = ps.XMLUnstructuredGridReader(FileName=[os.environ["FACELINKED_MESH"]])
+    reader.UpdatePipeline()
+    cells = reader.GetDataInformation().GetNumberOfCells()
+    assert cells == 16785, f"the appended .vtu read {cells} cells, not 16785"
+    display = ps.Show(reader)
     available = display.GetProperty("Representation").Available
     assert "Face-Linked Volume" in available, available
-    assert "FaceLinkedGrid" in globals()
     with open(result, "w") as f:
         f.write("ok\n")
 except Exception as e:  # report to the driver, which fails the test

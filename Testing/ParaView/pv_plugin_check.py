@@ -1,9 +1,9 @@
-"""Runs under pvbatch (and mpiexec -n N pvbatch): loads the FaceLinked
-plugin, checks the Face-Linked Grid filter's statistics, renders the
-embedded flange with the Face-Linked Volume representation and writes a
-screenshot.
+"""Runs under facelinked-pvbatch (and mpiexec -n N facelinked-pvbatch):
+the launcher has loaded the FaceLinked plugin; checks the Face-Linked Grid
+filter's statistics, renders the flange with the Face-Linked Volume
+representation and writes a screenshot.
 
-    pvbatch pv_plugin_check.py PLUGIN.so MESH.vtu OUT.png
+    facelinked-pvbatch pv_plugin_check.py MESH.vtu OUT.png
 """
 
 import sys
@@ -14,7 +14,6 @@ from paraview.simple import (
     GetDisplayProperties,
     GetColorTransferFunction,
     GetOpacityTransferFunction,
-    LoadPlugin,
     Render,
     ResetCamera,
     SaveScreenshot,
@@ -25,20 +24,27 @@ from paraview.simple import (
 from paraview import servermanager
 from paraview.simple import GroupDatasets, RedistributeDataSet
 
-plugin, mesh, out = sys.argv[1:4]
-LoadPlugin(plugin, ns=globals())
+import paraview.simple
+
+mesh, out = sys.argv[1:3]
+# Loaded at start-up by the launcher (PV_PLUGIN_PATH), not by this script.
+assert hasattr(paraview.simple, "FaceLinkedGrid"), "the launcher did not load the FaceLinked plugin"
+FaceLinkedGrid = paraview.simple.FaceLinkedGrid
 reader = XMLUnstructuredGridReader(FileName=[mesh])
 
 # The filter, and its statistics as field data.
-grid = FaceLinkedGrid(Input=reader)  # noqa: F821 (defined by the plugin)
+grid = FaceLinkedGrid(Input=reader)
 grid.UpdatePipeline()
 stats = grid.GetFieldDataInformation().GetArray("FaceLinked.Statistics")
 assert stats is not None, "no FaceLinked.Statistics on the filter's output"
 assert stats.GetNumberOfComponents() == 13
 # Component 0 is the number of cells; with several ranks, each rank's own.
+# A serial .vtu is read whole by the first rank, so the largest piece is the
+# whole flange (16,785 cells, every one of them usable).
 cells = stats.GetComponentRange(0)[1]
 print("FaceLinked.Statistics: cells (largest piece)", cells)
-assert 0 < cells <= 16785
+assert cells == 16785, cells
+assert grid.GetDataInformation().GetNumberOfCells() == 16785
 
 # Several ranks: partition the grid for real first (RedistributeDataSet
 # duplicates the cells on partition boundaries and marks the copies as

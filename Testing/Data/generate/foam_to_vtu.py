@@ -7,7 +7,7 @@ CASE is an OpenFOAM case directory (or a .foam file in one).  Reads the last
 time step's internal mesh with vtkOpenFOAMReader, polyhedra kept as
 VTK_POLYHEDRON (DecomposePolyhedra off), the field as cell data plus its
 cell-to-point interpolation as point data, and writes a binary, zlib
-compressed, appended .vtu holding only that field.  Coordinates are written
+compressed .vtu (inline binary) holding only that field.  Coordinates are written
 unchanged (OpenFOAM's metres) in the reader's float32, as is the field.
 
 Must run with this machine's VTK 9.2 (/usr/bin/python3): polyhedral .vtu
@@ -88,8 +88,11 @@ def write_vtu(grid, path):
     w = vtkXMLUnstructuredGridWriter()
     w.SetFileName(path)
     w.SetInputData(grid)
-    w.SetDataModeToAppended()
-    w.EncodeAppendedDataOff()  # raw binary, not base64
+    # Inline binary, not VTK's default appended mode: with a current libexpat
+    # (Debian 12 after 2.5.0-1+deb12u2) plain VTK 9.2 and ParaView 5.11
+    # readers read no cells from appended data, and this file must open in
+    # them as well as in facelinked.read_mesh.
+    w.SetDataModeToBinary()
     w.SetCompressorTypeToZLib()
     w.SetCompressionLevel(9)
     w.SetHeaderTypeToUInt64()
@@ -133,7 +136,7 @@ def report(grid, path, field, elapsed):
     print("worst excursion %.3g of cell size (%.3g excluding the face's own points)" % (
         all_pts.max(), others.max()))
     # Round trip through this VTK's reader: polyhedra must keep their faces.
-    rd = vtkXMLUnstructuredGridReader()
+    rd = vtkXMLUnstructuredGridReader()  # VTK's own reader: the file must not need FaceLinked's
     rd.SetFileName(path)
     rd.Update()
     back = rd.GetOutput()
