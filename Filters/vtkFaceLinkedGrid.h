@@ -25,7 +25,7 @@
  * | FaceLinked.Cells            | vtkIdType    | F x 2 | front cell id, back cell id (-1 = none); attribution, not topology |
  * | FaceLinked.Origin           | double       | 1 x 3 | frame origin of the planes (centre of the bounds) |
  * | FaceLinked.Fingerprint      | unsigned long long | 1 x 3 | points, cells, hash of points and cells: detects a stale structure |
- * | FaceLinked.Statistics       | double       | 1 x 13 | the statistics below, named components |
+ * | FaceLinked.Statistics       | double       | 1 x 17 | the statistics below, named components |
  *
  * Supported cells: VTK_TETRA, VTK_HEXAHEDRON, VTK_VOXEL, VTK_WEDGE,
  * VTK_PYRAMID, VTK_PENTAGONAL_PRISM, VTK_HEXAGONAL_PRISM and VTK_POLYHEDRON.
@@ -80,9 +80,43 @@ public:
   vtkGetMacro(MaximumVerticesPerFace, vtkIdType);
   vtkGetMacro(MaximumFaceNonPlanarity, double);
   vtkGetMacro(NumberOfNonConvexCells, vtkIdType);
+  /**
+   * Faces named by a third cell (non-manifold input); that cell is skipped.
+   */
   vtkGetMacro(NumberOfNonManifoldFaces, vtkIdType);
+  /**
+   * Cells identical to an earlier one (same points and faces): skipped.
+   */
+  vtkGetMacro(NumberOfDuplicateCells, vtkIdType);
+  /**
+   * Faces listed with 0, 1 or 2 vertices: dropped from their cells.
+   */
+  vtkGetMacro(NumberOfDegenerateFaces, vtkIdType);
+  /**
+   * Shared faces whose two cells lie on the same side (folded cells).
+   */
+  vtkGetMacro(NumberOfOverlappingFaces, vtkIdType);
+  /**
+   * Cells lying inside another part of the mesh without sharing a face
+   * with it (overset grids, appended blocks): found after the build by a
+   * winding-number test at every boundary face, warned about with the cells
+   * named. Rays there render the union of the parts: each point once, with
+   * the scalar of the part the ray entered first.
+   */
+  vtkGetMacro(NumberOfOverlappingCells, vtkIdType);
   vtkGetMacro(BytesPerFace, double);
   vtkGetMacro(BuildTime, double);
+  ///@}
+
+  ///@{
+  /**
+   * Look for cells that overlap another part of the mesh without sharing a
+   * face with it (default on; see GetNumberOfOverlappingCells). It costs a
+   * few ray queries per boundary face; off skips it.
+   */
+  vtkSetMacro(CheckOverlaps, bool);
+  vtkGetMacro(CheckOverlaps, bool);
+  vtkBooleanMacro(CheckOverlaps, bool);
   ///@}
 
   /**
@@ -102,6 +136,7 @@ protected:
 
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
 
+  bool CheckOverlaps = true;
   bool BuildSucceeded = false;
   vtkIdType NumberOfCells = 0;
   vtkIdType NumberOfSkippedCells = 0;
@@ -115,6 +150,10 @@ protected:
   double MaximumFaceNonPlanarity = 0.0;
   vtkIdType NumberOfNonConvexCells = 0;
   vtkIdType NumberOfNonManifoldFaces = 0;
+  vtkIdType NumberOfDuplicateCells = 0;
+  vtkIdType NumberOfDegenerateFaces = 0;
+  vtkIdType NumberOfOverlappingFaces = 0;
+  vtkIdType NumberOfOverlappingCells = 0;
   double BytesPerFace = 0.0;
   double BuildTime = 0.0;
   std::string LastError;

@@ -35,8 +35,8 @@ const char* const StatisticsName = "FaceLinked.Statistics";
 const char* const StatisticNames[] = { "Cells", "SkippedCells", "Faces", "BoundaryFaces",
   "MinFacesPerCell", "AverageFacesPerCell", "MaxFacesPerCell", "MaxVerticesPerFace",
   "MaxFaceNonPlanarity", "NonConvexCells", "NonManifoldFaces", "BytesPerFace",
-  "BuildSeconds" };
-const int NumberOfStatistics = 13;
+  "BuildSeconds", "DuplicateCells", "DegenerateFaces", "OverlappingFaces", "OverlappingCells" };
+const int NumberOfStatistics = 17;
 
 namespace
 {
@@ -54,7 +54,7 @@ const vtkIdType WedgeFaces[] = { 3, 0, 1, 2, 3, 3, 5, 4, 4, 0, 3, 4, 1, 4, 1, 4,
 const vtkIdType PyramidFaces[] = { 4, 0, 3, 2, 1, 3, 0, 1, 4, 3, 1, 2, 4, 3, 2, 3, 4, 3, 3, 0, 4,
   -1 };
 
-void AddTable(facelinked::CellFaces& cells, const vtkIdType* table, const vtkIdType* pts)
+void AddTable(facelinked::CellBuffer& cell, const vtkIdType* table, const std::int64_t* pts)
 {
   std::int64_t ids[16];
   for (const vtkIdType* t = table; *t > 0; t += *t + 1)
@@ -63,29 +63,70 @@ void AddTable(facelinked::CellFaces& cells, const vtkIdType* table, const vtkIdT
     {
       ids[k] = pts[t[k + 1]];
     }
-    cells.AddFace(ids, *t);
+    cell.AddFace(ids, *t);
   }
 }
 
 // An n-gonal prism: bottom 0..n-1, top n..2n-1.
-void AddPrism(facelinked::CellFaces& cells, int n, const vtkIdType* pts)
+void AddPrism(facelinked::CellBuffer& cell, int n, const std::int64_t* pts)
 {
   std::int64_t ids[8];
   for (int k = 0; k < n; ++k)
   {
     ids[k] = pts[n - 1 - k];
   }
-  cells.AddFace(ids, n);
+  cell.AddFace(ids, n);
   for (int k = 0; k < n; ++k)
   {
     ids[k] = pts[n + k];
   }
-  cells.AddFace(ids, n);
+  cell.AddFace(ids, n);
   for (int k = 0; k < n; ++k)
   {
     const int k1 = (k + 1) % n;
     const std::int64_t quad[4] = { pts[k], pts[k1], pts[n + k1], pts[n + k] };
-    cells.AddFace(quad, 4);
+    cell.AddFace(quad, 4);
+  }
+}
+
+// Face table (or prism size) and point count of a fixed-topology cell type;
+// false for types the builder does not take.
+bool CellTable(int type, const vtkIdType*& table, int& prism, int& points)
+{
+  table = nullptr;
+  prism = 0;
+  switch (type)
+  {
+    case VTK_TETRA:
+      table = TetraFaces;
+      points = 4;
+      return true;
+    case VTK_HEXAHEDRON:
+      table = HexFaces;
+      points = 8;
+      return true;
+    case VTK_VOXEL:
+      table = VoxelFaces;
+      points = 8;
+      return true;
+    case VTK_WEDGE:
+      table = WedgeFaces;
+      points = 6;
+      return true;
+    case VTK_PYRAMID:
+      table = PyramidFaces;
+      points = 5;
+      return true;
+    case VTK_PENTAGONAL_PRISM:
+      prism = 5;
+      points = 10;
+      return true;
+    case VTK_HEXAGONAL_PRISM:
+      prism = 6;
+      points = 12;
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -155,107 +196,118 @@ std::vector<double> PointsAsDouble(vtkUnstructuredGrid* grid)
   return pts;
 }
 
-void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
-  facelinked::CellFaces& cells, ExtractCounts& counts)
+GridCells::GridCells(vtkUnstructuredGrid* grid, const std::vector<double>& points)
+  : Grid(grid)
 {
-  cells.Clear();
-  cells.Points = points.data();
-  cells.NumberOfPoints = static_cast<std::int64_t>(points.size() / 3);
-  counts = ExtractCounts();
-  vtkIdType& unsupported = counts.Unsupported;
+  this->Points = points.data();
+  this->NumberOfPoints = static_cast<std::int64_t>(points.size() / 3);
   const vtkIdType numCells = grid->GetNumberOfCells();
+  vtkCellArray* ca = grid->GetCells();
+  if (ca && ca->IsStorage64Bit())
+  {
+    this->Offsets64 = ca->GetOffsetsArray64()->GetPointer(0);
+    this->Connectivity64 = ca->GetConnectivityArray64()->GetPointer(0);
+  }
+  else if (ca)
+  {
+    this->Offsets32 = ca->GetOffsetsArray32()->GetPointer(0);
+    this->Connectivity32 = ca->GetConnectivityArray32()->GetPointer(0);
+  }
   // Polyhedra are read from the Faces / FaceLocations arrays directly, with
   // every index checked: vtkUnstructuredGrid::GetFaceStream trusts them, and
   // readers can leave them inconsistent (VTK 9.2's .pvtu reader keeps one
   // piece's FaceLocations for all pieces' cells).
   vtkIdTypeArray* faceLocations = grid->GetFaceLocations();
   vtkIdTypeArray* faceArray = grid->GetFaces();
-  counts.FaceLocations = faceLocations ? faceLocations->GetNumberOfValues() : 0;
-  counts.FacesValues = faceArray ? faceArray->GetNumberOfValues() : 0;
-  const vtkIdType* faceValues = faceArray ? faceArray->GetPointer(0) : nullptr;
+  this->Counts.FaceLocations = faceLocations ? faceLocations->GetNumberOfValues() : 0;
+  this->Counts.FacesValues = faceArray ? faceArray->GetNumberOfValues() : 0;
+  this->FaceLocationValues = faceLocations ? faceLocations->GetPointer(0) : nullptr;
+  this->FaceValues = faceArray ? faceArray->GetPointer(0) : nullptr;
   vtkUnsignedCharArray* ghost = grid->GetCellGhostArray();
   const unsigned char notOurs = vtkDataSetAttributes::DUPLICATECELL | vtkDataSetAttributes::HIDDENCELL;
-  std::vector<std::int64_t> ids;
+  this->Ids.reserve(static_cast<std::size_t>(numCells));
   for (vtkIdType c = 0; c < numCells; ++c)
   {
     if (ghost && (ghost->GetValue(c) & notOurs))
     {
-      ++counts.Ghosts;
+      ++this->Counts.Ghosts;
       continue;
     }
     const int type = grid->GetCellType(c);
-    vtkIdType npts;
-    const vtkIdType* pts;
+    const vtkIdType* table;
+    int prism, npts;
     if (type == VTK_POLYHEDRON)
     {
-      cells.BeginCell(c);
-      const vtkIdType end = counts.FacesValues;
-      vtkIdType at = c < counts.FaceLocations ? faceLocations->GetValue(c) : -1;
-      const vtkIdType nfaces = at >= 0 && at < end ? faceValues[at++] : -1;
-      // Check the whole stream before taking any face of it.
-      bool intact = nfaces > 0;
-      for (vtkIdType f = 0, k = at; intact && f < nfaces; ++f)
+      if (!this->IntactFaceStream(c))
       {
-        intact = k < end && faceValues[k] >= 0 && faceValues[k] < end - k;
-        k += intact ? faceValues[k] + 1 : 0;
-      }
-      if (!intact)
-      {
-        // An empty cell: the builder skips it and names it.
-        ++counts.BrokenFaceStreams;
-        cells.EndCell();
+        ++this->Counts.BrokenFaceStreams;
         continue;
       }
-      for (vtkIdType f = 0; f < nfaces; ++f)
-      {
-        const vtkIdType n = faceValues[at++];
-        ids.assign(faceValues + at, faceValues + at + n);
-        cells.AddFace(ids.data(), n);
-        at += n;
-      }
-      cells.EndCell();
+    }
+    else if (!CellTable(type, table, prism, npts) || this->CellSize(c) != npts)
+    {
+      ++this->Counts.Unsupported;
       continue;
     }
-    const vtkIdType* table = nullptr;
-    int prism = 0;
-    switch (type)
+    this->Ids.push_back(c);
+  }
+}
+
+vtkIdType GridCells::CellSize(vtkIdType c) const
+{
+  return this->Offsets64 ? this->Offsets64[c + 1] - this->Offsets64[c]
+                         : this->Offsets32[c + 1] - this->Offsets32[c];
+}
+
+bool GridCells::IntactFaceStream(vtkIdType c) const
+{
+  const vtkIdType end = this->Counts.FacesValues;
+  vtkIdType at = c < this->Counts.FaceLocations ? this->FaceLocationValues[c] : -1;
+  const vtkIdType nfaces = at >= 0 && at < end ? this->FaceValues[at++] : -1;
+  bool intact = nfaces > 0;
+  for (vtkIdType f = 0; intact && f < nfaces; ++f)
+  {
+    intact = at < end && this->FaceValues[at] >= 0 && this->FaceValues[at] < end - at;
+    at += intact ? this->FaceValues[at] + 1 : 0;
+  }
+  return intact;
+}
+
+void GridCells::GetCell(std::int64_t i, facelinked::CellBuffer& out) const
+{
+  out.Clear();
+  const vtkIdType c = this->Ids[static_cast<std::size_t>(i)];
+  const int type = this->Grid->GetCellType(c);
+  if (type == VTK_POLYHEDRON)
+  {
+    // Checked by the constructor (IntactFaceStream).
+    vtkIdType at = this->FaceLocationValues[c];
+    const vtkIdType nfaces = this->FaceValues[at++];
+    for (vtkIdType f = 0; f < nfaces; ++f)
     {
-      case VTK_TETRA:
-        table = TetraFaces;
-        break;
-      case VTK_HEXAHEDRON:
-        table = HexFaces;
-        break;
-      case VTK_VOXEL:
-        table = VoxelFaces;
-        break;
-      case VTK_WEDGE:
-        table = WedgeFaces;
-        break;
-      case VTK_PYRAMID:
-        table = PyramidFaces;
-        break;
-      case VTK_PENTAGONAL_PRISM:
-        prism = 5;
-        break;
-      case VTK_HEXAGONAL_PRISM:
-        prism = 6;
-        break;
-      default:
-        ++unsupported;
-        continue;
+      const vtkIdType n = this->FaceValues[at++];
+      static_assert(sizeof(vtkIdType) == sizeof(std::int64_t), "vtkIdType is 64-bit here");
+      out.AddFace(reinterpret_cast<const std::int64_t*>(this->FaceValues + at), n);
+      at += n;
     }
-    grid->GetCellPoints(c, npts, pts);
-    cells.BeginCell(c);
-    if (table)
-    {
-      AddTable(cells, table, pts);
-    }
-    else
-    {
-      AddPrism(cells, prism, pts);
-    }
-    cells.EndCell();
+    return;
+  }
+  const vtkIdType* table;
+  int prism, npts;
+  CellTable(type, table, prism, npts);
+  std::int64_t pts[12];
+  const vtkIdType begin = this->Offsets64 ? this->Offsets64[c] : this->Offsets32[c];
+  for (int k = 0; k < npts; ++k)
+  {
+    pts[k] = this->Offsets64 ? this->Connectivity64[begin + k] : this->Connectivity32[begin + k];
+  }
+  if (table)
+  {
+    AddTable(out, table, pts);
+  }
+  else
+  {
+    AddPrism(out, prism, pts);
   }
 }
 
@@ -359,7 +411,10 @@ void Store(const facelinked::FaceLinkedStructure& s, const facelinked::Statistic
   const double values[] = { double(st.Cells), double(st.SkippedCells), double(st.Faces),
     double(st.BoundaryFaces), double(st.MinFacesPerCell), st.AverageFacesPerCell,
     double(st.MaxFacesPerCell), double(st.MaxVerticesPerFace), st.MaxFaceNonPlanarity,
-    double(st.NonConvexCells), double(st.NonManifoldFaces), st.BytesPerFace, st.BuildSeconds };
+    double(st.NonConvexCells), double(st.NonManifoldFaces), st.BytesPerFace, st.BuildSeconds,
+    double(st.DuplicateCells), double(st.DegenerateFaces), double(st.OverlappingFaces),
+    double(st.OverlappingCells) };
+  static_assert(sizeof(values) / sizeof(values[0]) == 17, "one value per statistic name");
   for (int k = 0; k < NumberOfStatistics; ++k)
   {
     stats->SetComponentName(k, StatisticNames[k]);
@@ -485,10 +540,8 @@ bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
     }
     warnings += "ignoring the attached face-linked structure (" + loadWhy + "); rebuilding it. ";
   }
-  facelinked::CellFaces cells;
-  ExtractCounts counts;
-  ExtractCellFaces(grid, points, cells, counts);
-  warnings += ExtractWarnings(counts, grid->GetNumberOfCells());
+  const GridCells cells(grid, points);
+  warnings += ExtractWarnings(cells.Counts, grid->GetNumberOfCells());
   const facelinked::BuildResult r = facelinked::BuildFaceLinkedStructure(cells, s, progress);
   for (const std::string& w : r.Warnings)
   {

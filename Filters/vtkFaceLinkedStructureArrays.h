@@ -50,10 +50,34 @@ struct ExtractCounts
   vtkIdType FaceLocations = 0, FacesValues = 0; ///< the arrays' sizes, for the message
 };
 
-/// Face lists of the grid's supported 3D cells. Never reads outside the
-/// grid's arrays, however inconsistent they are.
-void ExtractCellFaces(vtkUnstructuredGrid* grid, const std::vector<double>& points,
-  facelinked::CellFaces& cells, ExtractCounts& counts);
+/// The grid's supported 3D cells as the builder's input, served one cell at
+/// a time straight from the grid's arrays (nothing is copied). Ghost cells,
+/// unsupported cells and polyhedra with broken face streams are left out
+/// and counted. Never reads outside the grid's arrays, however inconsistent
+/// they are. The grid and points must outlive it.
+class GridCells : public facelinked::CellSource
+{
+public:
+  GridCells(vtkUnstructuredGrid* grid, const std::vector<double>& points);
+  std::int64_t NumberOfCells() const override { return static_cast<std::int64_t>(this->Ids.size()); }
+  std::int64_t CellId(std::int64_t c) const override { return this->Ids[static_cast<std::size_t>(c)]; }
+  void GetCell(std::int64_t c, facelinked::CellBuffer& out) const override;
+
+  ExtractCounts Counts;
+
+private:
+  vtkIdType CellSize(vtkIdType c) const;
+  bool IntactFaceStream(vtkIdType c) const;
+
+  vtkUnstructuredGrid* Grid;
+  std::vector<vtkIdType> Ids; ///< grid cell ids of the cells served
+  const vtkTypeInt64* Offsets64 = nullptr;
+  const vtkTypeInt64* Connectivity64 = nullptr;
+  const vtkTypeInt32* Offsets32 = nullptr;
+  const vtkTypeInt32* Connectivity32 = nullptr;
+  const vtkIdType* FaceLocationValues = nullptr;
+  const vtkIdType* FaceValues = nullptr;
+};
 
 /// One warning sentence per kind of cell ExtractCellFaces left out (ghost
 /// cells excepted: they are expected), or "".

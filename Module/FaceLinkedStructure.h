@@ -63,13 +63,48 @@ enum FlagBits : std::uint8_t
   BackCellNonConvex = 1u << 3,
 };
 
-/// Cells given by their faces: the builder's input. Every cell is a list of
-/// faces, every face a list of point ids. Standard VTK cells are converted to
-/// this form by the caller (vtkFaceLinkedGrid does it).
-struct CellFaces
+/// One cell's faces: what a CellSource hands the builder.
+struct CellBuffer
 {
+  std::vector<std::int64_t> FaceOffsets{ 0 }; ///< faces+1 entries into Vertices
+  std::vector<std::int64_t> Vertices;
+
+  void Clear()
+  {
+    FaceOffsets.assign(1, 0);
+    Vertices.clear();
+  }
+  void AddFace(const std::int64_t* ids, std::int64_t n)
+  {
+    Vertices.insert(Vertices.end(), ids, ids + n);
+    FaceOffsets.push_back(static_cast<std::int64_t>(Vertices.size()));
+  }
+  std::int64_t NumberOfFaces() const { return static_cast<std::int64_t>(FaceOffsets.size()) - 1; }
+};
+
+/// The builder's input: cells, each a list of faces, each a list of point
+/// ids, handed out one cell at a time. The builder asks for every cell
+/// twice and from several threads at once, so the input is never copied:
+/// vtkFaceLinkedGrid serves cells straight from a vtkUnstructuredGrid.
+class CellSource
+{
+public:
+  virtual ~CellSource() = default;
+  virtual std::int64_t NumberOfCells() const = 0;
+  /// The caller's id of cell c (what FrontCell / BackCell store).
+  virtual std::int64_t CellId(std::int64_t c) const = 0;
+  /// Cell c's faces into out (cleared first). Called concurrently from
+  /// several threads with different buffers: must not modify shared state.
+  virtual void GetCell(std::int64_t c, CellBuffer& out) const = 0;
+
   const double* Points = nullptr; ///< xyz triples
   std::int64_t NumberOfPoints = 0;
+};
+
+/// Cells given by their faces, held in memory: the source the core's tests
+/// and small callers fill directly.
+struct CellFaces : CellSource
+{
   std::vector<std::int64_t> CellIds;         ///< id of each cell in the caller's grid
   std::vector<std::int64_t> CellFaceOffsets; ///< size cells+1, into FaceOffsets
   std::vector<std::int64_t> FaceOffsets;     ///< size faces+1, into FaceVertices
@@ -80,10 +115,12 @@ struct CellFaces
   void BeginCell(std::int64_t cellId);
   void AddFace(const std::int64_t* ids, std::int64_t n);
   void EndCell();
-  std::int64_t NumberOfCells() const
+  std::int64_t NumberOfCells() const override
   {
     return CellFaceOffsets.empty() ? 0 : static_cast<std::int64_t>(CellFaceOffsets.size()) - 1;
   }
+  std::int64_t CellId(std::int64_t c) const override { return CellIds[static_cast<std::size_t>(c)]; }
+  void GetCell(std::int64_t c, CellBuffer& out) const override;
 };
 
 /// Counts and measures reported after a build.
@@ -104,8 +141,21 @@ struct Statistics
   /// own warp explains) behind one of the cell's face planes. The tracer
   /// handles them with polygon tests (see FrontCellNonConvex).
   std::int64_t NonConvexCells = 0;
-  /// Faces named by more than two cells (non-manifold input).
+  /// Faces named by more than two cells (non-manifold input). The cell that
+  /// names such a face a third time is skipped (and counted in SkippedCells).
   std::int64_t NonManifoldFaces = 0;
+  /// Cells with the same points and faces as an earlier cell: skipped (and
+  /// counted in SkippedCells).
+  std::int64_t DuplicateCells = 0;
+  /// Faces listed with fewer than 3 vertices (0, 1 or 2): no polygon, so
+  /// dropped from their cell, each one warned about. (Faces that shrink
+  /// below 3 vertices only because repeated vertices collapse, as in a wedge
+  /// written as a hexahedron, are dropped without a word.)
+  std::int64_t DegenerateFaces = 0;
+  /// Cells that lie inside another part of the mesh without sharing a face
+  /// with it (overset grids, appended blocks): found by FindOverlappingCells,
+  /// not by the build itself.
+  std::int64_t OverlappingCells = 0;
   /// Interior faces whose two cells lie on the same side (overlapping or
   /// folded cells); warned about, rays there are unreliable.
   std::int64_t OverlappingFaces = 0;
@@ -173,10 +223,16 @@ struct BuildResult
 
 /// Builds the structure with the paper's ADDFACE / ADDFACETOCELLLIST
 /// (figure 5). Shared faces are matched by their vertex set (independent of
-/// vertex order and starting vertex) through a hash table, so the build is
-/// linear in the number of face-vertex references.
-/// `progress`, when given, is called with the fraction done (0..1).
-BuildResult BuildFaceLinkedStructure(const CellFaces& cells, FaceLinkedStructure& out,
+/// vertex order and starting vertex) through an open-addressing hash table
+/// of 4-byte face ids, so the build is linear in the number of face-vertex
+/// references. The per-cell checks, the planes and the convexity test run on
+/// every hardware thread (Parallel.h); the matching itself is sequential, so
+/// face ids are in order of first appearance, as in the paper.
+/// Memory beyond the finished structure: about 10 bytes per face and 14 per
+/// cell; the input is read through `cells`, never copied.
+/// `progress`, when given, is called with the fraction done (0..1) from the
+/// calling thread.
+BuildResult BuildFaceLinkedStructure(const CellSource& cells, FaceLinkedStructure& out,
   const std::function<void(double)>& progress = {});
 
 /// Checks the structure's invariants: every cell loop closes and visits

@@ -2,12 +2,15 @@
 // boundary-face BVH that finds every entry of a ray into a non-convex mesh.
 #include "FaceLinkedTraversal.h"
 
+#include "Parallel.h"
 #include "PolygonGeometry.h"
+#include "Watertight.h"
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -236,6 +239,168 @@ void FaceLinkedTracer::BVHArrays(std::vector<double>& nodes, std::vector<FaceId>
                                 n.Hi.y, n.Hi.z, static_cast<double>(n.Count) });
   }
   faces = BVH->Faces;
+}
+
+int FaceLinkedTracer::BoundaryWinding(const glm::dvec3& p, const glm::dvec3& d) const
+{
+  const WatertightRay<double> ray(p, d);
+  int winding = 0;
+  bool ambiguous = false;
+  std::vector<WatertightVertex<double>> verts;
+  BVH->Query(p, d,
+    [&](FaceId f)
+    {
+      if (ambiguous)
+      {
+        return;
+      }
+      // The face as a fan around its vertex average, in its stored winding;
+      // inward = +1 when that winding's normal points into the mesh.
+      verts.clear();
+      glm::dvec3 centre(0.0), newell(0.0);
+      const std::int64_t vb = S.VertexOffsets[f], ve = S.VertexOffsets[f + 1];
+      for (std::int64_t k = vb; k < ve; ++k)
+      {
+        centre += LocalPoints[S.VertexIds[k]];
+      }
+      centre /= static_cast<double>(ve - vb);
+      std::vector<glm::dvec3> poly;
+      FacePolygon(f, poly);
+      const int inward = glm::dot(NewellNormal(poly.data(), poly.size()), glm::dvec3(S.Planes[f])) > 0 ? 1 : -1;
+      const WatertightVertex<double> c{ ray.Transform(centre), -1 };
+      for (std::int64_t k = vb; k < ve; ++k)
+      {
+        verts.push_back({ ray.Transform(LocalPoints[S.VertexIds[k]]), S.VertexIds[k] });
+      }
+      for (std::size_t i = 0; i < verts.size(); ++i)
+      {
+        const TriangleHit<double> h = IntersectTriangle(c, verts[i], verts[(i + 1) % verts.size()]);
+        if (!h.Hit || h.T < 0.0)
+        {
+          continue;
+        }
+        if (h.OnEdge || h.T == 0.0)
+        {
+          ambiguous = true;
+          return;
+        }
+        // Entering the mesh (along the inward normal) counts -1, leaving +1:
+        // the sum over t > 0 is the winding number at p.
+        winding -= h.Sign * inward;
+      }
+    });
+  return ambiguous ? INT_MIN : winding;
+}
+
+std::int64_t FaceLinkedTracer::CellAt(const glm::dvec3& p, const glm::dvec3& d, std::int64_t besides) const
+{
+  std::vector<Entry> entries;
+  FindEntries(p, d, entries);
+  std::vector<RaySegment> segs;
+  for (const Entry& e : entries)
+  {
+    if (e.T > 0.0)
+    {
+      break;
+    }
+    segs.clear();
+    std::int64_t steps = 0;
+    double tEnd = e.T;
+    const double tol = 1e-10 * (Diag + glm::length(p)) / glm::length(d);
+    if (Walk(p, d, e.Face, e.T, e.T, 0.0, tol, steps, tEnd, segs) != TraceStatus::Ok || tEnd < 0.0)
+    {
+      continue;
+    }
+    for (const RaySegment& s : segs)
+    {
+      if (s.TEnter <= 0.0 && s.TExit >= 0.0 && s.Cell != besides)
+      {
+        return s.Cell;
+      }
+    }
+  }
+  return NoCell;
+}
+
+std::vector<CellOverlap> FaceLinkedTracer::FindOverlappingCells(std::int64_t& count, std::size_t maxReports) const
+{
+  // Directions on a golden-angle spiral: fixed, spread, none axis-aligned.
+  std::vector<glm::dvec3> dirs;
+  for (int i = 0; i < 12; ++i)
+  {
+    const double z = 1.0 - (2.0 * i + 1.0) / 12.0;
+    const double r = std::sqrt(1.0 - z * z), a = 2.399963229728653 * i + 0.3;
+    dirs.emplace_back(r * std::cos(a), r * std::sin(a), z);
+  }
+  const std::vector<FaceId>& boundary = BVH->Faces;
+  const std::int64_t n = static_cast<std::int64_t>(boundary.size());
+  std::vector<std::uint8_t> covered(boundary.size(), 0);
+  ParallelChunks(n, NumberOfChunks(n, 256),
+    [&](int, std::int64_t begin, std::int64_t end)
+    {
+      std::vector<glm::dvec3> poly;
+      for (std::int64_t i = begin; i < end; ++i)
+      {
+        const FaceId f = boundary[i];
+        poly.clear();
+        FacePolygon(f, poly);
+        glm::dvec3 centre(0.0);
+        for (const auto& q : poly)
+        {
+          centre += q;
+        }
+        centre /= static_cast<double>(poly.size());
+        // Just inside the face, on its cell's side.
+        const glm::dvec3 p = centre + 1e-4 * PolygonDiameter(poly.data(), poly.size()) * glm::dvec3(S.Planes[f]);
+        int agree = 0;
+        for (std::size_t k = 0; k < dirs.size() && agree < 2; ++k)
+        {
+          const int w = BoundaryWinding(p, dirs[k]);
+          if (w == INT_MIN)
+          {
+            continue; // ambiguous: another direction
+          }
+          if (w < 2)
+          {
+            break;
+          }
+          ++agree;
+        }
+        covered[i] = agree >= 2;
+      }
+    });
+  std::vector<CellOverlap> out;
+  std::vector<std::int64_t> cells;
+  for (std::int64_t i = 0; i < n; ++i)
+  {
+    if (covered[i])
+    {
+      cells.push_back(S.FrontCell[boundary[i]]);
+    }
+  }
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  count = static_cast<std::int64_t>(cells.size());
+  for (std::int64_t i = 0; i < n && out.size() < maxReports; ++i)
+  {
+    const FaceId f = boundary[i];
+    if (!covered[i] || std::any_of(out.begin(), out.end(),
+                         [&](const CellOverlap& o) { return o.Cell == S.FrontCell[f]; }))
+    {
+      continue;
+    }
+    std::vector<glm::dvec3> poly;
+    FacePolygon(f, poly);
+    glm::dvec3 centre(0.0);
+    for (const auto& q : poly)
+    {
+      centre += q;
+    }
+    centre /= static_cast<double>(poly.size());
+    const glm::dvec3 p = centre + 1e-4 * PolygonDiameter(poly.data(), poly.size()) * glm::dvec3(S.Planes[f]);
+    out.push_back({ S.FrontCell[f], f, CellAt(p, dirs[0], S.FrontCell[f]) });
+  }
+  return out;
 }
 
 void FaceLinkedTracer::FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const

@@ -59,6 +59,15 @@ const char* TraceStatusString(TraceStatus s);
 
 class BoundaryBVH;
 
+/// A cell that lies inside another part of the mesh without sharing a face
+/// with it (FaceLinkedTracer::FindOverlappingCells).
+struct CellOverlap
+{
+  std::int64_t Cell;   ///< the cell beside BoundaryFace
+  FaceId BoundaryFace; ///< a boundary face of Cell whose inner side is covered twice
+  std::int64_t Other;  ///< a cell of the other part covering that point, or NoCell
+};
+
 /// Thread-safe after construction: Trace is const and keeps no state.
 class FaceLinkedTracer
 {
@@ -84,6 +93,18 @@ public:
   double Diagonal() const { return Diag; }
   /// Faces of the largest cell.
   std::int64_t MaxFacesPerCell() const { return MaxLoop; }
+  /// Cells that lie inside another part of the mesh without sharing a face
+  /// with it (overset grids, appended blocks, a cell placed inside another).
+  /// Just inside each boundary face the winding number of the boundary
+  /// surface (its faces as fans of triangles around their vertex average,
+  /// crossed with the watertight test of Watertight.h) is counted along
+  /// rays in two directions; where both give 2 or more, that point lies in
+  /// two parts of the mesh. Rays through an edge or vertex of the surface
+  /// are ambiguous and replaced by another direction, so a valid mesh
+  /// reports nothing. Returns one entry per overlapping cell (at most
+  /// `maxReports`) and their total count in `count`. Runs on every thread.
+  std::vector<CellOverlap> FindOverlappingCells(std::int64_t& count, std::size_t maxReports = 20) const;
+
   /// The boundary BVH, flattened: per node 8 numbers (lo.xyz, first,
   /// hi.xyz, count; count = 0 for an inner node, whose left child follows it
   /// and whose right child is `first`), and the boundary faces of the leaves.
@@ -107,6 +128,12 @@ private:
   const Candidate* NonConvexExit(const glm::dvec3& o, const glm::dvec3& v, double t, double tol,
     const std::vector<Candidate>& candidates, std::vector<glm::dvec3>& poly) const;
   void FindEntries(const glm::dvec3& o, const glm::dvec3& v, std::vector<Entry>& entries) const;
+  /// Winding number of the boundary surface at p along direction d, or
+  /// INT_MIN where the ray runs through an edge or vertex of it.
+  int BoundaryWinding(const glm::dvec3& p, const glm::dvec3& d) const;
+  /// Cells containing p, found by walking from every entry of the line
+  /// through p along d that lies before p (overlaps only: slow).
+  std::int64_t CellAt(const glm::dvec3& p, const glm::dvec3& d, std::int64_t besides) const;
   TraceStatus Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace, double tStart,
     double tMin, double tMax, double tol, std::int64_t& steps, double& tEnd,
     std::vector<RaySegment>& out) const;

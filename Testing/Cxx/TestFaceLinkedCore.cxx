@@ -245,27 +245,104 @@ int TestFaceMatching()
 
 int TestBadInput()
 {
-  // Three cells naming one face: non-manifold, the build fails naming it.
+  // A cell identical to another: skipped as a duplicate, named as such.
   {
     HexBlock block(2, 1, 1);
     CellFaces cells = block.Cells;
     cells.Points = block.Points.data();
-    // A third cell: a copy of cell 1 (shares the middle face with both).
     cells.BeginCell(99);
     for (std::int64_t f = cells.CellFaceOffsets[1]; f < cells.CellFaceOffsets[2]; ++f)
     {
       std::vector<std::int64_t> ids(cells.FaceVertices.begin() + cells.FaceOffsets[f],
         cells.FaceVertices.begin() + cells.FaceOffsets[f + 1]);
+      std::reverse(ids.begin(), ids.end()); // winding does not matter
       cells.AddFace(ids.data(), static_cast<std::int64_t>(ids.size()));
     }
     cells.EndCell();
     FaceLinkedStructure s;
     const BuildResult res = BuildFaceLinkedStructure(cells, s);
-    CHECK(!res.Ok);
-    CHECK(res.Stats.NonManifoldFaces == 1);
-    CHECK(!res.Errors.empty());
-    CHECK(res.Errors.front().find("non-manifold") != std::string::npos);
-    CHECK(res.Errors.front().find("cell 99") != std::string::npos);
+    CHECK(res.Ok);
+    CHECK(res.Stats.DuplicateCells == 1 && res.Stats.SkippedCells == 1 && res.Stats.Cells == 2);
+    CHECK(res.Stats.NonManifoldFaces == 0);
+    CHECK(res.Warnings.size() == 1);
+    CHECK(res.Warnings[0].find("cell 99 skipped: it duplicates cell 1") != std::string::npos);
+    CHECK(ValidateFaceLinkedStructure(s, block.Points.data()).empty());
+  }
+  // A third cell naming the face two cells share (non-manifold): that cell
+  // is skipped, the face and all three cells named; the rest builds, as a
+  // distributed run (where no piece may see all three) renders it too.
+  {
+    HexBlock block(2, 1, 1);
+    std::vector<double> pts = block.Points;
+    CellFaces cells = block.Cells;
+    // The face the two cells share: the one both name.
+    std::vector<std::int64_t> shared;
+    for (std::int64_t f = cells.CellFaceOffsets[0]; f < cells.CellFaceOffsets[1] && shared.empty(); ++f)
+    {
+      std::vector<std::int64_t> a(cells.FaceVertices.begin() + cells.FaceOffsets[f],
+        cells.FaceVertices.begin() + cells.FaceOffsets[f + 1]);
+      std::sort(a.begin(), a.end());
+      for (std::int64_t g = cells.CellFaceOffsets[1]; g < cells.CellFaceOffsets[2]; ++g)
+      {
+        std::vector<std::int64_t> b(cells.FaceVertices.begin() + cells.FaceOffsets[g],
+          cells.FaceVertices.begin() + cells.FaceOffsets[g + 1]);
+        std::sort(b.begin(), b.end());
+        if (a == b)
+        {
+          shared.assign(cells.FaceVertices.begin() + cells.FaceOffsets[f],
+            cells.FaceVertices.begin() + cells.FaceOffsets[f + 1]);
+        }
+      }
+    }
+    CHECK(shared.size() == 4);
+    // A pyramid on that face, its apex off to the side: a third cell.
+    const std::int64_t apex = static_cast<std::int64_t>(pts.size() / 3);
+    pts.insert(pts.end(), { 1.5, 3.0, 0.5 });
+    cells.Points = pts.data();
+    cells.NumberOfPoints = apex + 1;
+    cells.BeginCell(99);
+    cells.AddFace(shared.data(), 4);
+    for (int k = 0; k < 4; ++k)
+    {
+      const std::int64_t tri[3] = { shared[k], shared[(k + 1) % 4], apex };
+      cells.AddFace(tri, 3);
+    }
+    cells.EndCell();
+    FaceLinkedStructure s;
+    const BuildResult res = BuildFaceLinkedStructure(cells, s);
+    CHECK(res.Ok);
+    CHECK(res.Stats.NonManifoldFaces == 1 && res.Stats.SkippedCells == 1 && res.Stats.Cells == 2);
+    CHECK(res.Warnings.size() == 1);
+    CHECK(res.Warnings[0].find("cell 99 skipped") != std::string::npos);
+    CHECK(res.Warnings[0].find("non-manifold") != std::string::npos);
+    CHECK(res.Warnings[0].find("cell 0 and cell 1") != std::string::npos);
+    CHECK(ValidateFaceLinkedStructure(s, pts.data()).empty());
+  }
+  // Faces listed with 0, 1 or 2 vertices: dropped, each cell named.
+  {
+    HexBlock block(1, 1, 1);
+    CellFaces cells;
+    cells.Clear();
+    cells.Points = block.Points.data();
+    cells.NumberOfPoints = block.Cells.NumberOfPoints;
+    cells.BeginCell(7);
+    for (std::int64_t f = block.Cells.CellFaceOffsets[0]; f < block.Cells.CellFaceOffsets[1]; ++f)
+    {
+      cells.AddFace(block.Cells.FaceVertices.data() + block.Cells.FaceOffsets[f],
+        block.Cells.FaceOffsets[f + 1] - block.Cells.FaceOffsets[f]);
+    }
+    const std::int64_t two[2] = { 0, 1 };
+    cells.AddFace(two, 2);
+    cells.AddFace(two, 0);
+    cells.EndCell();
+    FaceLinkedStructure s;
+    const BuildResult res = BuildFaceLinkedStructure(cells, s);
+    CHECK(res.Ok);
+    CHECK(res.Stats.Cells == 1 && res.Stats.SkippedCells == 0 && res.Stats.Faces == 6);
+    CHECK(res.Stats.DegenerateFaces == 2);
+    CHECK(res.Warnings.size() == 1);
+    CHECK(res.Warnings[0].find("cell 7: face 6 lists 2 vertices") != std::string::npos);
+    CHECK(res.Warnings[0].find("2 such faces") != std::string::npos);
   }
   // An open cell (a face missing) is skipped with a warning, the rest builds.
   {

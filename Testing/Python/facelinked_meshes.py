@@ -712,6 +712,35 @@ def two_cubes_nonmanifold():
     return _attach_scalars(_make_grid(pool.array(), cells))
 
 
+def duplicate_cells():
+    """Two hexes [0,1]^3 and [1,2]x[0,1]^2, and a third cell listing the
+    first one's 8 points again (same cell, other point order)."""
+    pool = _PointPool()
+    a, b = _hex_ids(pool, 0, 0, 0), _hex_ids(pool, 1, 0, 0)
+    cells = [(VTK_HEXAHEDRON, a), (VTK_HEXAHEDRON, b), (VTK_HEXAHEDRON, a[4:] + a[:4])]
+    return _attach_scalars(_make_grid(pool.array(), cells))
+
+
+def degenerate_faces_polyhedron():
+    """A unit cube as VTK_POLYHEDRON whose face stream also lists a face of
+    2 vertices and one of 0 (written by a broken exporter)."""
+    pts = np.array(_HEX_CORNERS, dtype=np.float64)
+    faces = [list(f) for f in _HEX_FACES] + [[0, 1], []]
+    return _attach_scalars(_make_grid(pts, [(VTK_POLYHEDRON, faces)]))
+
+
+def overlapping_blocks(shift=(2.0, 0.3, 0.4)):
+    """Two 4x2x2 hex blocks with points of their own, the second shifted by
+    `shift` so that they overlap without sharing a face (as appended or
+    overset blocks do). Returns (grid, cells of the first block)."""
+    pa = _lattice_points(4, 2, 2, (0.0, 0.0, 0.0), (1, 1, 1))
+    pb = _lattice_points(4, 2, 2, shift, (1, 1, 1))
+    cells = _hex_block_cells(4, 2, 2)
+    n = len(pa)
+    both = cells + [(t, [i + n for i in ids]) for t, ids in cells]
+    return _attach_scalars(_make_grid(np.vstack([pa, pb]), both)), len(cells)
+
+
 def open_polyhedron():
     """A unit cube as VTK_POLYHEDRON whose face stream lacks the top face."""
     pts = np.array(_HEX_CORNERS, dtype=np.float64)

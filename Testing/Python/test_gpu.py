@@ -313,7 +313,7 @@ def test_errors_are_reported_not_fatal():
     mapper.SetInputData(vtkUnstructuredGrid())           # empty input: nothing drawn
     win.Render()
     assert not errors and not mapper.GetLastError()
-    mapper.SetInputData(M.two_cubes_nonmanifold())       # cannot build
+    mapper.SetInputData(M.only_2d_cells())               # cannot build
     win.Render()
     assert "cannot build" in mapper.GetLastError()
     mapper.SetInputData(out)

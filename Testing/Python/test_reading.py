@@ -14,7 +14,6 @@ import time
 import numpy as np
 import pytest
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkCommonCore import vtkLogger
 from vtkmodules.vtkIOLegacy import vtkPolyDataWriter
 from vtkmodules.vtkIOXML import (
     vtkXMLPolyDataWriter,
@@ -26,6 +25,7 @@ from vtkmodules.vtkIOParallelXML import vtkXMLPUnstructuredGridWriter
 
 import facelinked
 from facelinked import MeshError, read_mesh
+from facelinked.reading import vtk_messages
 from facelinked.FaceLinkedVTK import vtkFaceLinkedXMLUnstructuredGridReader
 
 CAVITY = "/usr/share/doc/openfoam-examples/examples/incompressible/icoFoam/cavity/cavity"
@@ -88,14 +88,10 @@ def test_vtk_reader_alone_reads_no_cells_from_appended_data(flange, tmp_path):
     path = _write(flange, tmp_path / "a.vtu", ENCODINGS["appended-raw-zlib"])
     r = vtkXMLUnstructuredGridReader()
     r.SetFileName(path)
-    verbosity = vtkLogger.GetCurrentVerbosityCutoff()
-    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)
-    r.GlobalWarningDisplayOff()
-    try:
+    with vtk_messages() as lines:  # its parser errors, kept off the output
         r.Update()
-    finally:
-        vtkLogger.SetStderrVerbosity(verbosity)
     assert r.GetOutput().GetNumberOfCells() == 0
+    assert any("not well-formed" in line for line in lines())
 
 
 def test_embedded_dataset_reads_with_vtks_own_reader():

@@ -223,12 +223,57 @@ def test_progress_is_reported():
 
 
 def test_bad_input_nonmanifold():
+    """A third cell naming a face two cells share is skipped and named with
+    the face and both cells; the rest builds. (The verdict is the same in a
+    distributed run, where no piece need see all three cells.)"""
     f, msgs = build(M.two_cubes_nonmanifold())
-    assert not f.GetBuildSucceeded()
+    assert f.GetBuildSucceeded(), msgs.errors
     assert f.GetNumberOfNonManifoldFaces() == 1
-    assert len(msgs.errors) == 1 and "non-manifold" in msgs.errors[0]
-    assert "cell 0" in f.GetLastError() and "cell 2" in f.GetLastError()
-    assert f.GetOutput().GetNumberOfCells() == 0
+    assert f.GetNumberOfCells() == 2 and f.GetNumberOfSkippedCells() == 1
+    assert not msgs.errors and len(msgs.warnings) == 1
+    w = msgs.warnings[0]
+    assert "cell 2 skipped" in w and "non-manifold" in w and "cell 0 and cell 1" in w, w
+
+
+def test_bad_input_duplicate_cells():
+    """Two identical cells: the second is named as a duplicate and skipped
+    (it used to fail the build with "the planes of cell 2 face out of it")."""
+    f, msgs = build(M.duplicate_cells())
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfDuplicateCells() == 1 and f.GetNumberOfSkippedCells() == 1
+    assert f.GetNumberOfCells() == 2 and f.GetNumberOfNonManifoldFaces() == 0
+    assert any("cell 2 skipped: it duplicates cell 0 (the same 8 points and 6 faces)" in w
+               for w in msgs.warnings), msgs.warnings
+
+
+def test_bad_input_faces_with_fewer_than_3_vertices():
+    f, msgs = build(M.degenerate_faces_polyhedron())
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfCells() == 1 and f.GetNumberOfFaces() == 6
+    assert f.GetNumberOfDegenerateFaces() == 2
+    assert any("cell 0: face 6 lists 2 vertices (a polygon needs 3) and was dropped" in w
+               for w in msgs.warnings), msgs.warnings
+
+
+def test_bad_input_overlapping_blocks():
+    """Blocks that overlap without sharing a face: counted, warned about with
+    the cells named on both sides. A valid mesh with warped faces reports
+    no overlap (no false alarm from the winding-number test)."""
+    grid, first = M.overlapping_blocks()
+    f, msgs = build(grid)
+    assert f.GetBuildSucceeded(), msgs.errors
+    n = f.GetNumberOfOverlappingCells()
+    assert n > 0
+    stats = f.GetOutput().GetFieldData().GetArray("FaceLinked.Statistics")
+    assert stats.GetComponent(0, 16) == n
+    w = [w for w in msgs.warnings if "inside another part of the mesh" in w]
+    assert len(w) == 1 and f"{n} cells lie inside" in w[0], msgs.warnings
+    import re
+    pairs = re.findall(r"cell (\d+) \(its boundary face \d+\) lies inside cell (\d+)", w[0])
+    assert pairs and all((int(a) < first) != (int(b) < first) for a, b in pairs), w[0]
+    for clean in (M.perturbed_hex_block(8, 0.2, seed=1), scene.read_mesh(facelinked.DEFAULT_DATASET)):
+        f, msgs = build(clean)
+        assert f.GetNumberOfOverlappingCells() == 0, msgs.warnings
 
 
 def test_bad_input_open_polyhedron():
@@ -260,7 +305,7 @@ def test_bad_input_empty_grid():
 
 
 def test_tracer_on_bad_input_reports_instead_of_crashing():
-    tr = tracer_for(M.two_cubes_nonmanifold())
+    tr = tracer_for(M.only_2d_cells())
     from fltest import Messages
     Messages(tr)
     n, _, _ = trace(tr, [-5, 0.5, 0.5], [1, 0, 0])
