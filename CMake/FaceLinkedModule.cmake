@@ -27,8 +27,8 @@ endforeach ()
 
 vtk_module_add_module(FaceLinked::FaceLinkedVTK
   CLASSES ${classes}
-  SOURCES Filters/vtkFaceLinkedStructureArrays.cxx Rendering/vtkFaceLinkedTransferFunction.cxx ${shader_sources} $<TARGET_OBJECTS:FaceLinkedCore>
-  PRIVATE_HEADERS Filters/vtkFaceLinkedStructureArrays.h Rendering/vtkFaceLinkedTransferFunction.h ${shader_headers})
+  SOURCES Filters/vtkFaceLinkedStructureArrays.cxx Rendering/vtkFaceLinkedRenderChecks.cxx Rendering/vtkFaceLinkedTransferFunction.cxx ${shader_sources} $<TARGET_OBJECTS:FaceLinkedCore>
+  PRIVATE_HEADERS Filters/vtkFaceLinkedStructureArrays.h Rendering/vtkFaceLinkedRenderChecks.h Rendering/vtkFaceLinkedTransferFunction.h ${shader_headers})
 vtk_module_include(FaceLinked::FaceLinkedVTK
   PUBLIC
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/Filters>"

@@ -1,12 +1,14 @@
 #include "vtkFaceLinkedReferenceRenderer.h"
 
 #include "EmissionAbsorption.h"
+#include "FaceLinkedConstants.h"
 #include "FaceLinkedTraversal.h"
 #include "MeanValueCoordinates3D.h"
 #include "PolygonGeometry.h"
 #include "PreIntegration.h"
 #include "RenderModes.h"
 #include "vtkFaceLinkedRayTracer.h"
+#include "vtkFaceLinkedRenderChecks.h"
 #include "vtkFaceLinkedTransferFunction.h"
 
 #include "vtkAbstractMapper.h"
@@ -143,6 +145,15 @@ bool vtkFaceLinkedReferenceRenderer::Render(
                   << (this->ArrayName.empty() ? "" : " and array ") << this->ArrayName);
     return false;
   }
+  // Checks the GPU mapper makes too (vtkFaceLinkedRenderChecks.h).
+  std::string error, warnings;
+  vtkFaceLinkedRenderChecks::Optics optics;
+  if (!vtkFaceLinkedRenderChecks::CheckProperty(volume->GetProperty(), optics, error, warnings) ||
+    !vtkFaceLinkedRenderChecks::CheckCamera(renderer->GetActiveCamera(), error))
+  {
+    vtkErrorMacro(<< error);
+    return false;
+  }
   if (!in.RayTracer->Prepare())
   {
     vtkErrorMacro(<< in.RayTracer->GetLastError());
@@ -151,9 +162,8 @@ bool vtkFaceLinkedReferenceRenderer::Render(
   const facelinked::FaceLinkedTracer& tracer = *in.RayTracer->GetCoreTracer();
   const facelinked::FaceLinkedStructure& S = tracer.Structure();
 
-  vtkVolumeProperty* prop = volume->GetProperty();
-  const facelinked::TransferFunction tf = vtkFaceLinkedConvertTransferFunction(prop);
-  const double unitDistance = prop->GetScalarOpacityUnitDistance(0);
+  const facelinked::TransferFunction& tf = optics.Function;
+  const double unitDistance = optics.UnitDistance;
   // The step is in world units; the tracer's diagonal is in model units.
   const double maxStep =
     this->SampleDistance > 0.0 ? this->SampleDistance : tracer.Diagonal() / 1000.0;
@@ -179,10 +189,17 @@ bool vtkFaceLinkedReferenceRenderer::Render(
                   << expected << (onPoints ? " points" : " cells"));
     return false;
   }
+  // Infinite values are drawn as NaN ones are (transparent), as on the GPU.
+  warnings += vtkFaceLinkedRenderChecks::ScalarWarnings(
+    vtkFaceLinkedRenderChecks::FiniteRange(scalars), scalars);
   std::vector<double> values(static_cast<std::size_t>(scalars->GetNumberOfTuples()));
   for (vtkIdType i = 0; i < scalars->GetNumberOfTuples(); ++i)
   {
-    values[i] = scalars->GetComponent(i, 0);
+    values[i] = vtkFaceLinkedRenderChecks::Usable(scalars->GetComponent(i, 0));
+  }
+  if (!warnings.empty())
+  {
+    vtkWarningMacro(<< warnings);
   }
 
   // Pixel rays: unproject each pixel centre at the near and far planes
@@ -256,6 +273,19 @@ bool vtkFaceLinkedReferenceRenderer::Render(
     depth = in.OpaqueDepth->GetPointer(0);
   }
   std::atomic<vtkIdType> incomplete{ 0 }, segmentsTotal{ 0 };
+  // A segment longer than MaxSamplesPerSegment steps is sampled with that
+  // many, as on the GPU (a tiny SampleDistance would otherwise run for hours).
+  std::atomic<bool> stepCapped{ false };
+  auto stepFor = [&](double segLength)
+  {
+    const double capped = segLength / facelinked::MaxSamplesPerSegment;
+    if (capped > maxStep)
+    {
+      stepCapped = true;
+      return capped;
+    }
+    return maxStep;
+  };
   std::atomic<int> nextRow{ 0 };
   auto worker = [&]()
   {
@@ -388,7 +418,7 @@ bool vtkFaceLinkedReferenceRenderer::Render(
           const double segLength = (seg.TExit - seg.TEnter) * len;
           if (mode == facelinked::InterpolationMeanValue)
           {
-            AddMeanValueSegment(comp, seg, o, dir, segLength, maxStep);
+            AddMeanValueSegment(comp, seg, o, dir, segLength, stepFor(segLength));
           }
           else
           {
@@ -415,7 +445,7 @@ bool vtkFaceLinkedReferenceRenderer::Render(
             }
             else
             {
-              comp.AddSegment(tf, s0, s1, segLength, unitDistance, maxStep);
+              comp.AddSegment(tf, s0, s1, segLength, unitDistance, stepFor(segLength));
             }
           }
           if (comp.Alpha > 1.0 - 1e-6)
@@ -444,6 +474,13 @@ bool vtkFaceLinkedReferenceRenderer::Render(
   }
   this->NumberOfIncompleteRays = incomplete;
   this->NumberOfSegments = segmentsTotal;
+  if (stepCapped && (mode == facelinked::InterpolationMeanValue || !preIntegrated))
+  {
+    vtkWarningMacro(<< "SampleDistance " << maxStep << " asks for more than "
+                    << facelinked::MaxSamplesPerSegment
+                    << " samples in some cell segments; those were sampled "
+                    << facelinked::MaxSamplesPerSegment << " times, as on the GPU");
+  }
   if (this->NumberOfIncompleteRays > 0)
   {
     vtkWarningMacro(<< this->NumberOfIncompleteRays

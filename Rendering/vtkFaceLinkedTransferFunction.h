@@ -7,11 +7,16 @@
 
 #include "EmissionAbsorption.h"
 
+#include <string>
+
 class vtkVolumeProperty;
 
 /// Piecewise-linear RGB colour and opacity with default midpoint/sharpness
 /// are copied node for node (exact); anything else is tabulated densely
-/// (4096 entries over the function's range).
-facelinked::TransferFunction vtkFaceLinkedConvertTransferFunction(vtkVolumeProperty* prop);
+/// (4096 entries over the function's finite range). Nodes at a non-finite
+/// scalar or with a non-finite value are left out; `dropped`, when given,
+/// receives a sentence saying which function had how many.
+facelinked::TransferFunction vtkFaceLinkedConvertTransferFunction(
+  vtkVolumeProperty* prop, std::string* dropped = nullptr);
 
 #endif

@@ -1,9 +1,11 @@
 #include "vtkFaceLinkedVolumeMapper.h"
 
+#include "FaceLinkedConstants.h"
 #include "FaceLinkedGPULayout.h"
 #include "FaceLinkedTraversal.h"
 #include "PreIntegration.h"
 #include "RenderModes.h"
+#include "vtkFaceLinkedRenderChecks.h"
 #include "vtkFaceLinkedStructureArrays.h"
 #include "vtkFaceLinkedTransferFunction.h"
 #include "vtkFaceLinkedVolumeMapperFS.h"
@@ -12,6 +14,7 @@
 #include "vtkCellData.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkDataArray.h"
+#include "vtkMath.h"
 #include "vtkMatrix4x4.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
@@ -26,6 +29,7 @@
 #include "vtkPlane.h"
 #include "vtkPlaneCollection.h"
 #include "vtkPointData.h"
+#include "vtkPoints.h"
 #include "vtkRenderer.h"
 #include "vtkShaderProgram.h"
 #include "vtkSmartPointer.h"
@@ -119,14 +123,18 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   std::unique_ptr<facelinked::FaceLinkedTracer> Tracer;
   facelinked::GPUStructure Packed;
   GPUBuffer Planes, Topology, VertexIds, BVHNodes, BVHFaces;
-  // Scalars, rebuilt when the array or the geometry changes.
+  // Scalars, rebuilt when the array or the geometry changes. They go to the
+  // GPU normalised in double, u = (s - ScalarShift) * ScalarScale over the
+  // array's finite range, so that float32 keeps their precision however
+  // large their magnitude (values around 1e8 with a range of 12, or 1e37).
   vtkDataArray* ScalarsFor = nullptr;
   vtkMTimeType ScalarsTime = 0;
   bool PointScalars = true;
   bool PackedForPoints = true;
-  std::string LastModeWarning;
+  double ScalarShift = 0.0, ScalarScale = 1.0;
+  std::string LastModeWarning, LastInputWarning;
   GPUBuffer PointBuffer, CellValues;
-  // Transfer function table.
+  // Transfer function table, over the functions' node range.
   vtkMTimeType TransferTime = 0;
   vtkVolumeProperty* TransferFor = nullptr;
   vtkNew<vtkTextureObject> TransferTexture;
@@ -139,6 +147,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   facelinked::OpticalNodes Optical;
   vtkMTimeType OpticalTime = 0;
   vtkVolumeProperty* OpticalFor = nullptr;
+  double OpticalShift = 0.0, OpticalScale = 1.0; ///< the normalisation the nodes were uploaded with
   double Range[2] = { 0.0, 1.0 };
   bool ClampColor = true, ClampOpacity = true;
   // Opaque depth, blitted into a framebuffer of our own.
@@ -153,6 +162,37 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkWeakPointer<vtkWindow> Window; // where the GPU resources live
   bool GeometryOnGPU = false;
   std::size_t GridBytes = 0; ///< the grid's buffers (not the transfer function)
+  // Bounds of the finite points (GetBounds), and when they were computed.
+  double WarnedSample = 0.0; ///< the SampleDistance last warned about
+  double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
+  vtkMTimeType BoundsTime = 0;
+  const void* BoundsFor = nullptr;
+
+  /// The viewport the pass draws into.
+  struct Viewport
+  {
+    int Width = 0, Height = 0, X0 = 0, Y0 = 0;
+    int DrawFramebuffer = 0;
+    bool HasDepth = false;
+  };
+
+  // The stages of a render, in order (vtkOpenGLGPUVolumeRayCastMapper's
+  // GPURender has the same shape). Each returns false with `error` set.
+  bool UploadGrid(vtkFaceLinkedVolumeMapper* self, vtkOpenGLRenderWindow* rw,
+    vtkUnstructuredGrid* grid, bool pointScalars, std::string& error, std::string& warnings);
+  bool UploadScalars(vtkFaceLinkedVolumeMapper* self, vtkOpenGLRenderWindow* rw,
+    vtkUnstructuredGrid* grid, vtkDataArray* scalars, bool pointScalars, std::string& error,
+    std::string& warnings);
+  bool UploadTransferFunction(vtkFaceLinkedVolumeMapper* self, vtkOpenGLRenderWindow* rw,
+    vtkVolumeProperty* prop, const vtkFaceLinkedRenderChecks::Optics& optics, bool preIntegrated,
+    std::string& error);
+  bool CaptureDepth(vtkOpenGLRenderWindow* rw, Viewport& vp, std::string& error);
+  vtkShaderProgram* PrepareRayPass(vtkFaceLinkedVolumeMapper* self, vtkOpenGLRenderWindow* rw,
+    vtkRenderer* ren, vtkVolume* vol, const Viewport& vp, facelinked::InterpolationMode mode,
+    bool preIntegrated, std::string& error);
+  void ReadColor(vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels);
+  void RayPass(vtkOpenGLRenderWindow* rw, vtkShaderProgram* program);
+  std::vector<vtkTextureObject*> BoundTextures;
 };
 
 vtkFaceLinkedVolumeMapper::vtkFaceLinkedVolumeMapper()
@@ -166,6 +206,64 @@ double vtkFaceLinkedVolumeMapper::GetBytesPerFace() const
 {
   const std::size_t nf = this->Internals->Structure.NumberOfFaces();
   return nf ? static_cast<double>(this->Internals->GridBytes) / static_cast<double>(nf) : 0.0;
+}
+
+double* vtkFaceLinkedVolumeMapper::GetBounds()
+{
+  // The bounds of the finite points only: a point at infinity (or NaN) would
+  // frame the camera on infinite bounds and draw a blank picture. The cells
+  // with such points are skipped by the structure's builder, which names
+  // them; the first such point is named here.
+  vtkInternals& in = *this->Internals;
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  vtkPoints* pts = grid ? grid->GetPoints() : nullptr;
+  if (!pts || pts->GetNumberOfPoints() == 0)
+  {
+    vtkMath::UninitializeBounds(this->Bounds);
+    return this->Bounds;
+  }
+  if (in.BoundsFor != pts || in.BoundsTime < pts->GetMTime())
+  {
+    double lo[3] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
+    double hi[3] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
+    vtkIdType bad = 0, firstBad = -1;
+    for (vtkIdType i = 0; i < pts->GetNumberOfPoints(); ++i)
+    {
+      double p[3];
+      pts->GetPoint(i, p);
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+      {
+        firstBad = bad++ == 0 ? i : firstBad;
+        continue;
+      }
+      for (int k = 0; k < 3; ++k)
+      {
+        lo[k] = std::min(lo[k], p[k]);
+        hi[k] = std::max(hi[k], p[k]);
+      }
+    }
+    for (int k = 0; k < 3; ++k)
+    {
+      in.Bounds[2 * k] = lo[k];
+      in.Bounds[2 * k + 1] = hi[k];
+    }
+    if (bad == pts->GetNumberOfPoints())
+    {
+      vtkMath::UninitializeBounds(in.Bounds);
+    }
+    if (bad > 0)
+    {
+      double p[3];
+      pts->GetPoint(firstBad, p);
+      vtkWarningMacro(<< bad << " points are not finite (the first is point " << firstBad << " at "
+                      << p[0] << " " << p[1] << " " << p[2]
+                      << "): left out of the bounds, their cells out of the picture");
+    }
+    in.BoundsFor = pts;
+    in.BoundsTime = pts->GetMTime();
+  }
+  std::copy(in.Bounds, in.Bounds + 6, this->Bounds);
+  return this->Bounds;
 }
 
 void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
@@ -193,312 +291,249 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   in.GridBytes = 0;
 }
 
-void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapper* self,
+  vtkOpenGLRenderWindow* rw, vtkUnstructuredGrid* grid, bool pointScalars, std::string& error,
+  std::string& warnings)
 {
-  vtkInternals& in = *this->Internals;
-  this->LastError.clear();
-  auto fail = [this](const std::string& why)
-  {
-    this->LastError = why;
-    vtkErrorMacro(<< why);
-  };
-  vtkOpenGLRenderWindow* rw =
-    ren ? vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow()) : nullptr;
-  if (!rw || !vol || !vol->GetProperty())
-  {
-    fail("needs an OpenGL render window and a volume with a property");
-    return;
-  }
-  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
-  if (!grid)
-  {
-    fail("the input is not a vtkUnstructuredGrid");
-    return;
-  }
-  if (grid->GetNumberOfCells() == 0)
-  {
-    return; // nothing to draw (an empty piece of a distributed grid, say)
-  }
-  if (in.Window && in.Window != rw)
-  {
-    this->ReleaseGraphicsResources(in.Window);
-  }
-  in.Window = rw;
-
-  // The active scalars decide what the geometry carries (see PackForGPU).
-  int cellFlag = 0;
-  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode,
-    this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
-  if (!scalars)
-  {
-    fail("the input has no scalars for the chosen scalar mode and array");
-    return;
-  }
-  const bool pointScalars = cellFlag == 0;
-  std::string modeWarning;
-  const facelinked::InterpolationMode mode =
-    facelinked::ResolveInterpolation(this->InterpolationMode, pointScalars, modeWarning);
-  // Once per change, not every frame.
-  if (!modeWarning.empty() && modeWarning != in.LastModeWarning)
-  {
-    vtkWarningMacro(<< modeWarning);
-  }
-  in.LastModeWarning = modeWarning;
-  this->LastInterpolationMode = mode;
-  const bool preIntegrated = this->IntegrationMode == facelinked::IntegrationPreIntegrated &&
-    mode != facelinked::InterpolationCellConstant;
-
-  // 1. The structure and its GPU copy: only when the input or the scalars'
-  // association changed.
   // The mesh's time, not the grid's: new scalar values must not rebuild it.
   // (New points or cell objects may carry older times: compare them too.)
   const vtkMTimeType meshTime = grid->GetMeshMTime();
-  const bool sameMesh = in.GeometryFor == grid && in.GeometryTime >= meshTime &&
-    in.GeometryPoints == grid->GetPoints() && in.GeometryCells == grid->GetCells();
-  if (!sameMesh || !in.GeometryOnGPU || in.PackedForPoints != pointScalars)
+  const bool sameMesh = this->GeometryFor == grid && this->GeometryTime >= meshTime &&
+    this->GeometryPoints == grid->GetPoints() && this->GeometryCells == grid->GetCells();
+  if (sameMesh && this->GeometryOnGPU && this->PackedForPoints == pointScalars)
   {
-    const bool newInput = !sameMesh || !in.Tracer;
-    if (newInput)
-    {
-      std::string why, warnings;
-      in.Tracer.reset();
-      if (!vtkFaceLinkedStructureArrays::Obtain(grid, in.Structure, in.Points, why, warnings))
-      {
-        fail("cannot build the face-linked structure: " + why);
-        return;
-      }
-      if (!warnings.empty())
-      {
-        vtkWarningMacro(<< warnings);
-      }
-      in.Tracer = std::make_unique<facelinked::FaceLinkedTracer>(
-        in.Structure, in.Points.data(), static_cast<std::int64_t>(in.Points.size() / 3));
-    }
-    if (!facelinked::PackForGPU(*in.Tracer, pointScalars, in.Packed))
-    {
-      fail("the boundary has more faces than the GPU BVH can address (2^24)");
-      return;
-    }
-    in.PackedForPoints = pointScalars;
-    std::string err;
-    const int limit = this->MaximumTextureBufferTexels;
-    const bool ok =
-      in.Planes.Upload(rw, in.Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, err, "face planes", limit) &&
-      in.Topology.Upload(rw, in.Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, err, "face links", limit) &&
-      in.VertexIds.Upload(rw, in.Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "vertex ids", limit) &&
-      in.BVHNodes.Upload(rw, in.Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, err, "BVH nodes", limit) &&
-      in.BVHFaces.Upload(rw, in.Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, err, "BVH faces", limit);
-    if (!ok)
-    {
-      fail(err);
-      return;
-    }
-    in.GeometryFor = grid;
-    in.GeometryTime = meshTime;
-    in.GeometryPoints = grid->GetPoints();
-    in.GeometryCells = grid->GetCells();
-    in.GeometryOnGPU = true;
-    in.ScalarsFor = nullptr; // the scalar buffers depend on the geometry
-    ++this->NumberOfGeometryUploads;
+    return true;
   }
-
-  // 2. The active scalars: point values in the point buffer, or per-face
-  // front/back cell values. Only the buffer the association needs exists.
-  if (in.ScalarsFor != scalars || in.ScalarsTime < scalars->GetMTime() ||
-    in.PointScalars != pointScalars)
+  if (!sameMesh || !this->Tracer)
   {
-    const vtkIdType expected = pointScalars ? grid->GetNumberOfPoints() : grid->GetNumberOfCells();
-    if (scalars->GetNumberOfTuples() != expected)
+    std::string why;
+    this->Tracer.reset();
+    if (!vtkFaceLinkedStructureArrays::Obtain(grid, this->Structure, this->Points, why, warnings))
     {
-      fail("the scalar array has " + std::to_string(scalars->GetNumberOfTuples()) +
-        " tuples, the grid has " + std::to_string(expected) + (pointScalars ? " points" : " cells"));
-      return;
+      error = "cannot build the face-linked structure: " + why;
+      return false;
     }
-    std::vector<facelinked::GPUPoint> pts = in.Packed.Points;
-    if (pointScalars)
-    {
-      for (std::size_t i = 0; i < pts.size(); ++i)
-      {
-        pts[i].Scalar = static_cast<float>(scalars->GetComponent(static_cast<vtkIdType>(i), 0));
-      }
-    }
-    std::string err;
-    const int limit = this->MaximumTextureBufferTexels;
-    if (!in.PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, err, "points", limit))
-    {
-      fail(err);
-      return;
-    }
-    std::vector<float> cellValues;
-    if (!pointScalars)
-    {
-      const facelinked::FaceLinkedStructure& s = in.Structure;
-      cellValues.resize(2 * s.NumberOfFaces());
-      for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
-      {
-        cellValues[2 * f] = static_cast<float>(scalars->GetComponent(s.FrontCell[f], 0));
-        cellValues[2 * f + 1] = s.BackCell[f] == facelinked::NoCell
-          ? 0.0f
-          : static_cast<float>(scalars->GetComponent(s.BackCell[f], 0));
-      }
-    }
-    if (!in.CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, err, "cell values", limit))
-    {
-      fail(err);
-      return;
-    }
-    in.ScalarsFor = scalars;
-    in.ScalarsTime = scalars->GetMTime();
-    in.PointScalars = pointScalars;
+    this->Tracer = std::make_unique<facelinked::FaceLinkedTracer>(
+      this->Structure, this->Points.data(), static_cast<std::int64_t>(this->Points.size() / 3));
   }
+  if (!facelinked::PackForGPU(*this->Tracer, pointScalars, this->Packed))
+  {
+    error = "the boundary has more faces than the GPU BVH can address (2^24)";
+    return false;
+  }
+  this->PackedForPoints = pointScalars;
+  const int limit = self->MaximumTextureBufferTexels;
+  const bool ok =
+    this->Planes.Upload(rw, this->Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, error, "face planes", limit) &&
+    this->Topology.Upload(rw, this->Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "face links", limit) &&
+    this->VertexIds.Upload(rw, this->Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "vertex ids", limit) &&
+    this->BVHNodes.Upload(rw, this->Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, error, "BVH nodes", limit) &&
+    this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit);
+  if (!ok)
+  {
+    return false;
+  }
+  this->GeometryFor = grid;
+  this->GeometryTime = meshTime;
+  this->GeometryPoints = grid->GetPoints();
+  this->GeometryCells = grid->GetCells();
+  this->GeometryOnGPU = true;
+  this->ScalarsFor = nullptr; // the scalar buffers depend on the geometry
+  ++self->NumberOfGeometryUploads;
+  return true;
+}
 
-  // 3. The transfer functions, tabulated over their node range.
-  vtkVolumeProperty* prop = vol->GetProperty();
+bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadScalars(vtkFaceLinkedVolumeMapper* self,
+  vtkOpenGLRenderWindow* rw, vtkUnstructuredGrid* grid, vtkDataArray* scalars, bool pointScalars,
+  std::string& error, std::string& warnings)
+{
+  if (this->ScalarsFor == scalars && this->ScalarsTime >= scalars->GetMTime() &&
+    this->PointScalars == pointScalars)
+  {
+    return true;
+  }
+  const vtkIdType expected = pointScalars ? grid->GetNumberOfPoints() : grid->GetNumberOfCells();
+  if (scalars->GetNumberOfTuples() != expected)
+  {
+    error = "the scalar array has " + std::to_string(scalars->GetNumberOfTuples()) +
+      " tuples, the grid has " + std::to_string(expected) + (pointScalars ? " points" : " cells");
+    return false;
+  }
+  const vtkFaceLinkedRenderChecks::ScalarRange range = vtkFaceLinkedRenderChecks::FiniteRange(scalars);
+  warnings += vtkFaceLinkedRenderChecks::ScalarWarnings(range, scalars);
+  this->ScalarShift = range.Lo;
+  this->ScalarScale = range.Hi > range.Lo ? 1.0 / (range.Hi - range.Lo) : 1.0;
+  auto normalised = [this, scalars](vtkIdType i)
+  {
+    const double v = vtkFaceLinkedRenderChecks::Usable(scalars->GetComponent(i, 0));
+    return static_cast<float>((v - this->ScalarShift) * this->ScalarScale);
+  };
+  std::vector<facelinked::GPUPoint> pts = this->Packed.Points;
+  if (pointScalars)
+  {
+    for (std::size_t i = 0; i < pts.size(); ++i)
+    {
+      pts[i].Scalar = normalised(static_cast<vtkIdType>(i));
+    }
+  }
+  const int limit = self->MaximumTextureBufferTexels;
+  if (!this->PointBuffer.Upload(rw, pts, 4, VTK_FLOAT, GL_RGBA32F, error, "points", limit))
+  {
+    return false;
+  }
+  std::vector<float> cellValues;
+  if (!pointScalars)
+  {
+    const facelinked::FaceLinkedStructure& s = this->Structure;
+    cellValues.resize(2 * s.NumberOfFaces());
+    for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
+    {
+      cellValues[2 * f] = normalised(s.FrontCell[f]);
+      cellValues[2 * f + 1] = s.BackCell[f] == facelinked::NoCell ? 0.0f : normalised(s.BackCell[f]);
+    }
+  }
+  if (!this->CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, error, "cell values", limit))
+  {
+    return false;
+  }
+  this->ScalarsFor = scalars;
+  this->ScalarsTime = scalars->GetMTime();
+  this->PointScalars = pointScalars;
+  return true;
+}
+
+bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadTransferFunction(vtkFaceLinkedVolumeMapper* self,
+  vtkOpenGLRenderWindow* rw, vtkVolumeProperty* prop, const vtkFaceLinkedRenderChecks::Optics& optics,
+  bool preIntegrated, std::string& error)
+{
   // One channel: the grey function; three: the RGB function.
   const bool gray = prop->GetColorChannels(0) == 1;
-  vtkColorTransferFunction* color = gray ? nullptr : prop->GetRGBTransferFunction(0);
-  vtkPiecewiseFunction* grayFunction = gray ? prop->GetGrayTransferFunction(0) : nullptr;
+  vtkObject* color = gray ? static_cast<vtkObject*>(prop->GetGrayTransferFunction(0))
+                          : static_cast<vtkObject*>(prop->GetRGBTransferFunction(0));
   vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
-  const vtkMTimeType colorTime = gray ? grayFunction->GetMTime() : color->GetMTime();
-  if (in.TransferFor != prop || in.TransferTime < prop->GetMTime() ||
-    in.TransferTime < colorTime || in.TransferTime < opacity->GetMTime())
+  const vtkMTimeType transferTime = std::max({ prop->GetMTime(), color->GetMTime(), opacity->GetMTime() });
+  if (this->TransferFor != prop || this->TransferTime < transferTime)
   {
-    double cr[2], orange[2];
-    if (gray)
-    {
-      grayFunction->GetRange(cr);
-    }
-    else
-    {
-      color->GetRange(cr);
-    }
-    opacity->GetRange(orange);
-    in.Range[0] = std::min(cr[0], orange[0]);
-    in.Range[1] = std::max(cr[1], orange[1]);
-    if (!(in.Range[1] > in.Range[0]))
-    {
-      in.Range[1] = in.Range[0] + 1.0;
-    }
-    in.ClampColor = (gray ? grayFunction->GetClamping() : color->GetClamping()) != 0;
-    in.ClampOpacity = opacity->GetClamping() != 0;
-    const int n = this->TransferFunctionSize;
-    std::vector<double> rgb(3 * n), a(n);
-    if (gray)
-    {
-      grayFunction->GetTable(in.Range[0], in.Range[1], n, a.data());
-      for (int i = 0; i < n; ++i)
-      {
-        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = a[i];
-      }
-    }
-    else
-    {
-      color->GetTable(in.Range[0], in.Range[1], n, rgb.data());
-    }
-    opacity->GetTable(in.Range[0], in.Range[1], n, a.data());
-    std::vector<float> table(4 * n);
-    for (int i = 0; i < n; ++i)
-    {
-      table[4 * i] = static_cast<float>(rgb[3 * i]);
-      table[4 * i + 1] = static_cast<float>(rgb[3 * i + 1]);
-      table[4 * i + 2] = static_cast<float>(rgb[3 * i + 2]);
-      table[4 * i + 3] = static_cast<float>(a[i]);
-    }
-    in.TransferTexture->SetContext(rw);
-    in.TransferTexture->SetWrapS(vtkTextureObject::ClampToEdge);
-    in.TransferTexture->SetWrapT(vtkTextureObject::ClampToEdge);
-    in.TransferTexture->SetMinificationFilter(vtkTextureObject::Linear);
-    in.TransferTexture->SetMagnificationFilter(vtkTextureObject::Linear);
-    in.TransferTexture->SetInternalFormat(GL_RGBA32F);
-    if (!in.TransferTexture->Create2DFromRaw(n, 1, 4, VTK_FLOAT, table.data()))
-    {
-      fail("cannot create the transfer-function texture");
-      return;
-    }
-    // Prefix counts of visible entries: a scalar range is transparent when
-    // the count does not change across it (the shader's Transparent()).
+    // The table samples the functions both backends use (the checked copy
+    // of the property's functions), over their node range.
+    const facelinked::TransferFunction& tf = optics.Function;
+    this->Range[0] = optics.Range[0];
+    this->Range[1] = optics.Range[1];
+    this->ClampColor = tf.ClampColor;
+    this->ClampOpacity = tf.ClampOpacity;
+    const int n = self->TransferFunctionSize;
+    std::vector<float> table(4 * static_cast<std::size_t>(n));
     std::vector<float> prefix(static_cast<std::size_t>(n));
     float visible = 0.0f;
     for (int i = 0; i < n; ++i)
     {
-      visible += a[i] > 0.0 ? 1.0f : 0.0f;
+      const double s = this->Range[0] + (this->Range[1] - this->Range[0]) * i / (n - 1);
+      const glm::dvec3 c = tf.Color(s);
+      const double a = tf.Opacity(s);
+      table[4 * i] = static_cast<float>(c.x);
+      table[4 * i + 1] = static_cast<float>(c.y);
+      table[4 * i + 2] = static_cast<float>(c.z);
+      table[4 * i + 3] = static_cast<float>(a);
+      // Prefix counts of visible entries: a scalar range is transparent when
+      // the count does not change across it (the shader's Transparent()).
+      visible += a > 0.0 ? 1.0f : 0.0f;
       prefix[static_cast<std::size_t>(i)] = visible;
     }
-    std::string err;
-    if (!in.OpacityPrefix.Upload(rw, prefix, 1, VTK_FLOAT, GL_R32F, err, "opacity prefix", 0))
+    this->TransferTexture->SetContext(rw);
+    this->TransferTexture->SetWrapS(vtkTextureObject::ClampToEdge);
+    this->TransferTexture->SetWrapT(vtkTextureObject::ClampToEdge);
+    this->TransferTexture->SetMinificationFilter(vtkTextureObject::Linear);
+    this->TransferTexture->SetMagnificationFilter(vtkTextureObject::Linear);
+    this->TransferTexture->SetInternalFormat(GL_RGBA32F);
+    if (!this->TransferTexture->Create2DFromRaw(n, 1, 4, VTK_FLOAT, table.data()))
     {
-      fail(err);
-      return;
+      error = "cannot create the transfer-function texture";
+      return false;
     }
-    in.TransferFor = prop;
-    in.TransferTime = std::max({ prop->GetMTime(), colorTime, opacity->GetMTime() });
+    if (!this->OpacityPrefix.Upload(rw, prefix, 1, VTK_FLOAT, GL_R32F, error, "opacity prefix", 0))
+    {
+      return false;
+    }
+    this->TransferFor = prop;
+    this->TransferTime = transferTime;
   }
-  // Pre-integration: the psi table once, the nodes when the functions change.
-  const vtkMTimeType transferTime = std::max({ prop->GetMTime(), colorTime, opacity->GetMTime() });
-  if (preIntegrated && !in.PsiOnGPU)
+  // Pre-integration: the psi table once, the nodes when the functions or the
+  // scalars' normalisation change.
+  if (preIntegrated && !this->PsiOnGPU)
   {
     const int psiSize = 512;
     const std::vector<float> psi = facelinked::PsiTable(psiSize);
-    in.PsiTexture->SetContext(rw);
-    in.PsiTexture->SetWrapS(vtkTextureObject::ClampToEdge);
-    in.PsiTexture->SetWrapT(vtkTextureObject::ClampToEdge);
-    in.PsiTexture->SetMinificationFilter(vtkTextureObject::Linear);
-    in.PsiTexture->SetMagnificationFilter(vtkTextureObject::Linear);
-    in.PsiTexture->SetInternalFormat(GL_R32F);
-    if (!in.PsiTexture->Create2DFromRaw(psiSize, psiSize, 1, VTK_FLOAT, const_cast<float*>(psi.data())))
+    this->PsiTexture->SetContext(rw);
+    this->PsiTexture->SetWrapS(vtkTextureObject::ClampToEdge);
+    this->PsiTexture->SetWrapT(vtkTextureObject::ClampToEdge);
+    this->PsiTexture->SetMinificationFilter(vtkTextureObject::Linear);
+    this->PsiTexture->SetMagnificationFilter(vtkTextureObject::Linear);
+    this->PsiTexture->SetInternalFormat(GL_R32F);
+    if (!this->PsiTexture->Create2DFromRaw(psiSize, psiSize, 1, VTK_FLOAT, const_cast<float*>(psi.data())))
     {
-      fail("cannot create the pre-integration table");
-      return;
+      error = "cannot create the pre-integration table";
+      return false;
     }
-    in.PsiOnGPU = true;
+    this->PsiOnGPU = true;
   }
-  if (preIntegrated && (in.OpticalFor != prop || in.OpticalTime < transferTime))
+  if (preIntegrated &&
+    (this->OpticalFor != prop || this->OpticalTime < transferTime ||
+      this->OpticalShift != this->ScalarShift || this->OpticalScale != this->ScalarScale))
   {
-    in.Optical = facelinked::BuildOpticalNodes(
-      vtkFaceLinkedConvertTransferFunction(prop), prop->GetScalarOpacityUnitDistance(0));
+    this->Optical = facelinked::BuildOpticalNodes(optics.Function, optics.UnitDistance);
     std::vector<float> xs, ys;
-    for (std::size_t i = 0; i < in.Optical.X.size(); ++i)
+    for (std::size_t i = 0; i < this->Optical.X.size(); ++i)
     {
-      xs.push_back(static_cast<float>(in.Optical.X[i]));
+      xs.push_back(static_cast<float>((this->Optical.X[i] - this->ScalarShift) * this->ScalarScale));
       for (int c = 0; c < 4; ++c)
       {
-        ys.push_back(static_cast<float>(in.Optical.Y[i][c]));
+        ys.push_back(static_cast<float>(this->Optical.Y[i][c]));
       }
     }
-    std::string err;
-    if (!in.OpticalX.Upload(rw, xs, 1, VTK_FLOAT, GL_R32F, err, "pre-integration nodes", 0) ||
-      !in.OpticalY.Upload(rw, ys, 4, VTK_FLOAT, GL_RGBA32F, err, "pre-integration nodes", 0))
+    if (!this->OpticalX.Upload(rw, xs, 1, VTK_FLOAT, GL_R32F, error, "pre-integration nodes", 0) ||
+      !this->OpticalY.Upload(rw, ys, 4, VTK_FLOAT, GL_RGBA32F, error, "pre-integration nodes", 0))
     {
-      fail(err);
-      return;
+      return false;
     }
-    in.OpticalFor = prop;
-    in.OpticalTime = transferTime;
+    this->OpticalFor = prop;
+    this->OpticalTime = transferTime;
+    this->OpticalShift = this->ScalarShift;
+    this->OpticalScale = this->ScalarScale;
   }
-  in.GridBytes = in.Planes.Bytes + in.Topology.Bytes + in.VertexIds.Bytes + in.BVHNodes.Bytes +
-    in.BVHFaces.Bytes + in.PointBuffer.Bytes + in.CellValues.Bytes;
-  this->GPUMemoryBytes = static_cast<vtkIdType>(in.GridBytes) + 16 * this->TransferFunctionSize +
-    static_cast<vtkIdType>(in.OpacityPrefix.Bytes);
-  this->NumberOfPreIntegrationNodes = preIntegrated ? static_cast<int>(in.Optical.X.size()) : 0;
+  this->GridBytes = this->Planes.Bytes + this->Topology.Bytes + this->VertexIds.Bytes +
+    this->BVHNodes.Bytes + this->BVHFaces.Bytes + this->PointBuffer.Bytes + this->CellValues.Bytes;
+  self->GPUMemoryBytes = static_cast<vtkIdType>(this->GridBytes) + 16 * self->TransferFunctionSize +
+    static_cast<vtkIdType>(this->OpacityPrefix.Bytes);
+  self->NumberOfPreIntegrationNodes = preIntegrated ? static_cast<int>(this->Optical.X.size()) : 0;
   // What pre-integration holds, while it is allocated (it stays after a
   // switch to sampling, for a switch back).
-  this->GPUMemoryBytes += static_cast<vtkIdType>(
-    (in.PsiOnGPU ? 4 * 512 * 512 : 0) + in.OpticalX.Bytes + in.OpticalY.Bytes);
+  self->GPUMemoryBytes += static_cast<vtkIdType>(
+    (this->PsiOnGPU ? 4 * 512 * 512 : 0) + this->OpticalX.Bytes + this->OpticalY.Bytes);
+  return true;
+}
 
-  // 4. The opaque geometry's depth, so rays stop at it.
-  int width = 0, height = 0, x0 = 0, y0 = 0;
-  ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
-  if (width <= 0 || height <= 0)
-  {
-    return;
-  }
+bool vtkFaceLinkedVolumeMapper::vtkInternals::CaptureDepth(
+  vtkOpenGLRenderWindow* rw, Viewport& vp, std::string& error)
+{
   vtkOpenGLState* state = rw->GetState();
+  // The pass keeps a depth and a colour texture of the viewport's size: a
+  // viewport beyond the texture limit cannot be drawn (it crashed before).
+  GLint maxTexture = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxTexture);
+  if (vp.Width > maxTexture || vp.Height > maxTexture)
+  {
+    error = "the viewport is " + std::to_string(vp.Width) + " x " + std::to_string(vp.Height) +
+      " pixels, more than this OpenGL's GL_MAX_TEXTURE_SIZE (" + std::to_string(maxTexture) +
+      ") allows: render a smaller window, or tiles of one (vtkRenderLargeImage)";
+    return false;
+  }
   // Blit (not copy) the depth of whatever framebuffer the renderer draws
   // into: it may be multisampled, and ParaView renders into its own
   // framebuffers, not into 0 (vtkOpenGLGPUVolumeRayCastMapper does the
   // same). A depth blit needs our depth texture in the source's format.
   GLint drawFramebuffer = 0;
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &drawFramebuffer);
+  vp.DrawFramebuffer = drawFramebuffer;
   state->PushReadFramebufferBinding();
   state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
   // The default framebuffer names its depth buffer GL_DEPTH, others
@@ -516,11 +551,11 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     : depthBits >= 32                       ? vtkTextureObject::Fixed32
     : depthBits >= 24                       ? vtkTextureObject::Fixed24
                                             : vtkTextureObject::Fixed16;
-  const bool hasDepth = depthBits > 0;
-  if (hasDepth &&
-    (in.DepthSize[0] != width || in.DepthSize[1] != height || in.DepthFormat != depthFormat))
+  vp.HasDepth = depthBits > 0;
+  if (vp.HasDepth &&
+    (this->DepthSize[0] != vp.Width || this->DepthSize[1] != vp.Height || this->DepthFormat != depthFormat))
   {
-    for (vtkTextureObject* t : { in.DepthTexture.GetPointer(), in.DepthColor.GetPointer() })
+    for (vtkTextureObject* t : { this->DepthTexture.GetPointer(), this->DepthColor.GetPointer() })
     {
       t->ReleaseGraphicsResources(rw);
       t->SetContext(rw);
@@ -529,61 +564,69 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       t->SetMinificationFilter(vtkTextureObject::Nearest);
       t->SetMagnificationFilter(vtkTextureObject::Nearest);
     }
-    if (depthFormat < 0)
+    const bool allocated = (depthFormat < 0
+                               ? this->DepthTexture->AllocateDepthStencil(vp.Width, vp.Height)
+                               : this->DepthTexture->AllocateDepth(vp.Width, vp.Height, depthFormat)) &&
+      this->DepthColor->Allocate2D(vp.Width, vp.Height, 4, VTK_UNSIGNED_CHAR);
+    if (!allocated)
     {
-      in.DepthTexture->AllocateDepthStencil(width, height);
+      state->PopReadFramebufferBinding();
+      error = "cannot allocate the " + std::to_string(vp.Width) + " x " + std::to_string(vp.Height) +
+        " depth and colour textures of the pass (out of GPU memory?)";
+      return false;
     }
-    else
-    {
-      in.DepthTexture->AllocateDepth(width, height, depthFormat);
-    }
-    in.DepthColor->Allocate2D(width, height, 4, VTK_UNSIGNED_CHAR);
-    in.DepthFBO->ReleaseGraphicsResources(rw);
-    in.DepthFBO->SetContext(rw);
+    this->DepthFBO->ReleaseGraphicsResources(rw);
+    this->DepthFBO->SetContext(rw);
     state->PushDrawFramebufferBinding();
-    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
-    in.DepthFBO->AddDepthAttachment(in.DepthTexture);
-    in.DepthFBO->AddColorAttachment(0, in.DepthColor);
+    this->DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    this->DepthFBO->AddDepthAttachment(this->DepthTexture);
+    this->DepthFBO->AddColorAttachment(0, this->DepthColor);
     state->PopDrawFramebufferBinding();
-    in.DepthSize[0] = width;
-    in.DepthSize[1] = height;
-    in.DepthFormat = depthFormat;
+    this->DepthSize[0] = vp.Width;
+    this->DepthSize[1] = vp.Height;
+    this->DepthFormat = depthFormat;
   }
-  if (hasDepth)
+  if (vp.HasDepth)
   {
     state->PushDrawFramebufferBinding();
-    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
-    state->vtkglBlitFramebuffer(x0, y0, x0 + width, y0 + height, 0, 0, width, height,
-      GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    this->DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    state->vtkglBlitFramebuffer(vp.X0, vp.Y0, vp.X0 + vp.Width, vp.Y0 + vp.Height, 0, 0, vp.Width,
+      vp.Height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
     state->PopDrawFramebufferBinding();
   }
   state->PopReadFramebufferBinding();
+  return true;
+}
 
-  // 5. The pass: a full-viewport quad running the walk per pixel.
+vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
+  vtkFaceLinkedVolumeMapper* self, vtkOpenGLRenderWindow* rw, vtkRenderer* ren, vtkVolume* vol,
+  const Viewport& vp, facelinked::InterpolationMode mode, bool preIntegrated, std::string& error)
+{
+  const double unitDistance = vol->GetProperty()->GetScalarOpacityUnitDistance(0);
   const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
   vtkShaderProgram* program =
     rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), vtkFaceLinkedVolumeMapperFS, "");
   if (!program)
   {
-    fail("the face-linked ray-casting shader does not compile or link (see the error above)");
-    return;
+    error = "the face-linked ray-casting shader does not compile or link (see the error above)";
+    return nullptr;
   }
-  if (in.PreparedProgram != program)
+  if (this->PreparedProgram != program)
   {
-    in.VAO->ReleaseGraphicsResources();
-    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, in.VAO, program))
+    this->VAO->ReleaseGraphicsResources();
+    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, this->VAO, program))
     {
-      fail("cannot prepare the full-screen quad");
-      return;
+      error = "cannot prepare the full-screen quad";
+      return nullptr;
     }
-    in.PreparedProgram = program;
+    this->PreparedProgram = program;
   }
 
   // The pixel rays: near- and far-plane points as affine functions of NDC
   // (x, y), in double, in the local frame. (At a fixed NDC z the
   // unprojection of VTK's projections is affine in x and y.)
   vtkCamera* cam = ren->GetActiveCamera();
-  const double aspect = static_cast<double>(width) / height;
+  const double aspect = static_cast<double>(vp.Width) / vp.Height;
   vtkNew<vtkMatrix4x4> worldToNdc, modelToNdc, ndcToModel;
   worldToNdc->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0));
   vtkMatrix4x4::Multiply4x4(worldToNdc, vol->GetMatrix(), modelToNdc);
@@ -595,7 +638,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     ndcToModel->MultiplyPoint(in4, out4);
     for (int k = 0; k < 3; ++k)
     {
-      p[k] = out4[k] / out4[3] - in.Structure.Origin[k];
+      p[k] = out4[k] / out4[3] - this->Structure.Origin[k];
     }
   };
   for (const auto& plane : { std::make_pair(-1.0, "uNear"), std::make_pair(1.0, "uFar") })
@@ -627,7 +670,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   {
     float planes[6 * 4];
     int count = 0;
-    vtkPlaneCollection* collection = this->GetClippingPlanes();
+    vtkPlaneCollection* collection = self->GetClippingPlanes();
     vtkMatrix4x4* m = vol->GetMatrix();
     for (int i = 0; collection && i < collection->GetNumberOfItems() && count < 6; ++i)
     {
@@ -641,7 +684,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         double worldOfOrigin = m->GetElement(r, 3);
         for (int c = 0; c < 3; ++c)
         {
-          worldOfOrigin += m->GetElement(r, c) * in.Structure.Origin[c];
+          worldOfOrigin += m->GetElement(r, c) * this->Structure.Origin[c];
         }
         d += n[r] * (worldOfOrigin - p[r]);
       }
@@ -659,8 +702,8 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     if (collection && collection->GetNumberOfItems() > 6)
     {
-      vtkWarningMacro(<< "only the first 6 of " << collection->GetNumberOfItems()
-                      << " clipping planes are used");
+      vtkWarningWithObjectMacro(self, << "only the first 6 of " << collection->GetNumberOfItems()
+                                       << " clipping planes are used");
     }
     program->SetUniformi("uNumberOfClippingPlanes", count);
     if (count > 0)
@@ -679,112 +722,251 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     const char* Name;
     vtkTextureObject* Texture;
   };
-  const Binding bindings[] = { { "uFacePlanes", in.Planes.Texture },
-    { "uFaceTopology", in.Topology.Texture }, { "uVertexIds", in.VertexIds.Texture },
-    { "uPoints", in.PointBuffer.Texture }, { "uFaceCellValues", in.CellValues.Texture },
-    { "uBVHNodes", in.BVHNodes.Texture }, { "uBVHFaces", in.BVHFaces.Texture },
-    { "uTransferFunction", in.TransferTexture }, { "uOpaqueDepth", in.DepthTexture },
-    { "uOpacityPrefix", in.OpacityPrefix.Texture },
+  const Binding bindings[] = { { "uFacePlanes", this->Planes.Texture },
+    { "uFaceTopology", this->Topology.Texture }, { "uVertexIds", this->VertexIds.Texture },
+    { "uPoints", this->PointBuffer.Texture }, { "uFaceCellValues", this->CellValues.Texture },
+    { "uBVHNodes", this->BVHNodes.Texture }, { "uBVHFaces", this->BVHFaces.Texture },
+    { "uTransferFunction", this->TransferTexture }, { "uOpaqueDepth", this->DepthTexture },
+    { "uOpacityPrefix", this->OpacityPrefix.Texture },
     // Without pre-integration the samplers still need a valid texture: any
     // bound one serves, they are not read.
-    { "uPsiTable", preIntegrated ? in.PsiTexture.GetPointer() : in.TransferTexture.GetPointer() },
-    { "uOpticalX", preIntegrated ? in.OpticalX.Texture.GetPointer() : in.OpacityPrefix.Texture.GetPointer() },
-    { "uOpticalY", preIntegrated ? in.OpticalY.Texture.GetPointer() : in.Planes.Texture.GetPointer() } };
+    { "uPsiTable", preIntegrated ? this->PsiTexture.GetPointer() : this->TransferTexture.GetPointer() },
+    { "uOpticalX", preIntegrated ? this->OpticalX.Texture.GetPointer() : this->OpacityPrefix.Texture.GetPointer() },
+    { "uOpticalY", preIntegrated ? this->OpticalY.Texture.GetPointer() : this->Planes.Texture.GetPointer() } };
+  this->BoundTextures.clear();
   for (const Binding& b : bindings)
   {
     b.Texture->Activate();
     program->SetUniformi(b.Name, b.Texture->GetTextureUnit());
+    this->BoundTextures.push_back(b.Texture);
   }
   program->SetUniformi("uInterpolation", static_cast<int>(mode));
   program->SetUniformi("uPreIntegrated", preIntegrated ? 1 : 0);
-  program->SetUniformi("uSkipTransparent", this->SkipTransparentCells ? 1 : 0);
+  program->SetUniformi("uSkipTransparent", self->SkipTransparentCells ? 1 : 0);
   if (preIntegrated)
   {
-    program->SetUniformi("uOpticalCount", static_cast<int>(in.Optical.X.size()));
-    const float below[4] = { float(in.Optical.Below[0]), float(in.Optical.Below[1]),
-      float(in.Optical.Below[2]), float(in.Optical.Below[3]) };
-    const float above[4] = { float(in.Optical.Above[0]), float(in.Optical.Above[1]),
-      float(in.Optical.Above[2]), float(in.Optical.Above[3]) };
+    program->SetUniformi("uOpticalCount", static_cast<int>(this->Optical.X.size()));
+    const float below[4] = { float(this->Optical.Below[0]), float(this->Optical.Below[1]),
+      float(this->Optical.Below[2]), float(this->Optical.Below[3]) };
+    const float above[4] = { float(this->Optical.Above[0]), float(this->Optical.Above[1]),
+      float(this->Optical.Above[2]), float(this->Optical.Above[3]) };
     program->SetUniform4f("uOpticalBelow", below);
     program->SetUniform4f("uOpticalAbove", above);
   }
-  const float range[2] = { static_cast<float>(in.Range[0]), static_cast<float>(in.Range[1]) };
+  // The transfer functions' range in the scalars' normalised units.
+  const float range[2] = { static_cast<float>((this->Range[0] - this->ScalarShift) * this->ScalarScale),
+    static_cast<float>((this->Range[1] - this->ScalarShift) * this->ScalarScale) };
   program->SetUniform2f("uScalarRange", range);
-  program->SetUniformf("uUnitDistance", static_cast<float>(prop->GetScalarOpacityUnitDistance(0)));
-  const double diag = in.Tracer->Diagonal();
+  program->SetUniformf("uUnitDistance", static_cast<float>(unitDistance));
+  const double diag = this->Tracer->Diagonal();
   // World units: the model diagonal scaled by the volume's matrix (its
   // mean linear scale).
   const double scale = std::cbrt(std::abs(vol->GetMatrix()->Determinant()));
-  const double sample = this->SampleDistance > 0.0 ? this->SampleDistance : diag * scale / 500.0;
+  const double sample = self->SampleDistance > 0.0 ? self->SampleDistance : diag * scale / 500.0;
   program->SetUniformf("uSampleDistance", static_cast<float>(sample));
-  program->SetUniformi("uMaxLoop", static_cast<int>(in.Packed.MaxFacesPerCell) + 1);
+  const bool sampling = mode == facelinked::InterpolationMeanValue || !preIntegrated;
+  if (sampling && sample * facelinked::MaxSamplesPerSegment < diag * scale && sample != this->WarnedSample)
+  {
+    vtkWarningWithObjectMacro(self, << "SampleDistance " << sample << " asks for more than "
+                                    << facelinked::MaxSamplesPerSegment
+                                    << " samples in cell segments longer than "
+                                    << sample * facelinked::MaxSamplesPerSegment
+                                    << "; those are sampled " << facelinked::MaxSamplesPerSegment
+                                    << " times, as on the CPU");
+  }
+  this->WarnedSample = sampling ? sample : 0.0;
+  program->SetUniformi("uMaxLoop", static_cast<int>(this->Packed.MaxFacesPerCell) + 1);
   // Mesa's llvmpipe ends a shader invocation's loops after 65535 iterations
   // in all (see the shader): stay below that, with a margin for pixels of
   // one SIMD group that take different paths. Other drivers: no budget.
   const char* glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool llvmpipe = glRenderer && std::strstr(glRenderer, "llvmpipe");
-  this->LoopBudget = llvmpipe ? 40000 : 0;
-  program->SetUniformi("uLoopBudget", llvmpipe ? this->LoopBudget : VTK_INT_MAX);
+  self->LoopBudget = llvmpipe ? 40000 : 0;
+  program->SetUniformi("uLoopBudget", llvmpipe ? self->LoopBudget : VTK_INT_MAX);
   program->SetUniformi("uMaxCrossings",
-    static_cast<int>(std::min<std::size_t>(2 * in.Structure.NumberOfFaces() + 64,
-      static_cast<std::size_t>(this->MaximumNumberOfCrossings))));
+    static_cast<int>(std::min<std::size_t>(2 * this->Structure.NumberOfFaces() + 64,
+      static_cast<std::size_t>(self->MaximumNumberOfCrossings))));
   program->SetUniformf("uDiagonal", static_cast<float>(diag));
-  program->SetUniformi("uUseDepth", hasDepth ? 1 : 0);
-  program->SetUniformi("uClampColor", in.ClampColor ? 1 : 0);
-  program->SetUniformi("uClampOpacity", in.ClampOpacity ? 1 : 0);
+  program->SetUniformi("uUseDepth", vp.HasDepth ? 1 : 0);
+  program->SetUniformi("uClampColor", this->ClampColor ? 1 : 0);
+  program->SetUniformi("uClampOpacity", this->ClampOpacity ? 1 : 0);
 
-  // Incomplete rays are drawn (1, 0, 1, 1), which the blend leaves as is. To
-  // count them, read the viewport before and after the pass. The render
-  // framebuffer may be multisampled (glReadPixels fails on it), so resolve it
-  // with a blit into our own single-sampled colour texture and read that.
-  auto readColor = [&](std::vector<unsigned char>& pixels)
+  return program;
+}
+
+void vtkFaceLinkedVolumeMapper::vtkInternals::RayPass(vtkOpenGLRenderWindow* rw, vtkShaderProgram*)
+{
+  vtkOpenGLState* state = rw->GetState();
+  vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
+  vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+  vtkOpenGLState::ScopedglDepthMask depthMask(state);
+  vtkOpenGLState::ScopedglBlendFuncSeparate blendFunc(state);
+  state->vtkglDisable(GL_DEPTH_TEST);
+  state->vtkglDepthMask(GL_FALSE);
+  state->vtkglEnable(GL_BLEND);
+  // Premultiplied colour composited over what is already drawn.
+  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  this->VAO->Bind();
+  vtkOpenGLRenderUtilities::DrawFullScreenQuad();
+  this->VAO->Release();
+  for (vtkTextureObject* t : this->BoundTextures)
   {
-    pixels.resize(4 * static_cast<std::size_t>(width) * height);
-    GLint drawBuffer = GL_COLOR_ATTACHMENT0;
-    glGetIntegerv(GL_DRAW_BUFFER0, &drawBuffer);
-    state->PushReadFramebufferBinding();
-    state->PushDrawFramebufferBinding();
-    state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(drawFramebuffer));
-    state->vtkglReadBuffer(static_cast<unsigned int>(drawBuffer));
-    in.DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
-    state->vtkglBlitFramebuffer(x0, y0, x0 + width, y0 + height, 0, 0, width, height,
-      GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    in.DepthFBO->Bind(GL_READ_FRAMEBUFFER);
-    state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
-    state->PopDrawFramebufferBinding();
-    state->PopReadFramebufferBinding();
+    t->Deactivate();
+  }
+  this->BoundTextures.clear();
+}
+
+void vtkFaceLinkedVolumeMapper::vtkInternals::ReadColor(
+  vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels)
+{
+  // The render framebuffer may be multisampled (glReadPixels fails on it),
+  // so resolve it with a blit into our own single-sampled colour texture
+  // and read that.
+  vtkOpenGLState* state = rw->GetState();
+  pixels.resize(4 * static_cast<std::size_t>(vp.Width) * vp.Height);
+  GLint drawBuffer = GL_COLOR_ATTACHMENT0;
+  glGetIntegerv(GL_DRAW_BUFFER0, &drawBuffer);
+  state->PushReadFramebufferBinding();
+  state->PushDrawFramebufferBinding();
+  state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(vp.DrawFramebuffer));
+  state->vtkglReadBuffer(static_cast<unsigned int>(drawBuffer));
+  this->DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+  state->vtkglBlitFramebuffer(vp.X0, vp.Y0, vp.X0 + vp.Width, vp.Y0 + vp.Height, 0, 0, vp.Width,
+    vp.Height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  this->DepthFBO->Bind(GL_READ_FRAMEBUFFER);
+  state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, vp.Width, vp.Height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+  state->PopDrawFramebufferBinding();
+  state->PopReadFramebufferBinding();
+}
+
+void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+{
+  vtkInternals& in = *this->Internals;
+  this->LastError.clear();
+  auto fail = [this](const std::string& why)
+  {
+    this->LastError = why;
+    vtkErrorMacro(<< why);
   };
+  vtkOpenGLRenderWindow* rw =
+    ren ? vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow()) : nullptr;
+  if (!rw || !vol || !vol->GetProperty())
+  {
+    fail("needs an OpenGL render window and a volume with a property");
+    return;
+  }
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  if (!grid)
+  {
+    fail("the input is not a vtkUnstructuredGrid");
+    return;
+  }
+  if (grid->GetNumberOfCells() == 0)
+  {
+    return; // nothing to draw (an empty piece of a distributed grid, say)
+  }
+  if (in.Window && in.Window != rw)
+  {
+    // The resources live in the other window's context: free them there,
+    // then come back to this one (rendering on in the other context left
+    // both windows blank).
+    vtkOpenGLRenderWindow* old = vtkOpenGLRenderWindow::SafeDownCast(in.Window);
+    if (old)
+    {
+      old->MakeCurrent();
+    }
+    this->ReleaseGraphicsResources(in.Window);
+    rw->MakeCurrent();
+  }
+  in.Window = rw;
+
+  // Checks both backends make (vtkFaceLinkedRenderChecks.h).
+  std::string error, warnings;
+  vtkFaceLinkedRenderChecks::Optics optics;
+  if (!vtkFaceLinkedRenderChecks::CheckProperty(vol->GetProperty(), optics, error, warnings) ||
+    !vtkFaceLinkedRenderChecks::CheckCamera(ren->GetActiveCamera(), error))
+  {
+    fail(error);
+    return;
+  }
+
+  // The active scalars decide what the geometry carries (see PackForGPU).
+  int cellFlag = 0;
+  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode,
+    this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
+  {
+    fail("the input has no scalars for the chosen scalar mode and array");
+    return;
+  }
+  const bool pointScalars = cellFlag == 0;
+  std::string modeWarning;
+  const facelinked::InterpolationMode mode =
+    facelinked::ResolveInterpolation(this->InterpolationMode, pointScalars, modeWarning);
+  // Once per change, not every frame.
+  if (!modeWarning.empty() && modeWarning != in.LastModeWarning)
+  {
+    vtkWarningMacro(<< modeWarning);
+  }
+  in.LastModeWarning = modeWarning;
+  this->LastInterpolationMode = mode;
+  const bool preIntegrated = this->IntegrationMode == facelinked::IntegrationPreIntegrated &&
+    mode != facelinked::InterpolationCellConstant;
+
+  // 1. The structure and its GPU copy, only when the input or the scalars'
+  // association changed; 2. the scalars; 3. the transfer functions.
+  if (!in.UploadGrid(this, rw, grid, pointScalars, error, warnings) ||
+    !in.UploadScalars(this, rw, grid, scalars, pointScalars, error, warnings) ||
+    !in.UploadTransferFunction(this, rw, vol->GetProperty(), optics, preIntegrated, error))
+  {
+    fail(error);
+    return;
+  }
+  // Warnings about the input, once per change, not every frame.
+  if (!warnings.empty() && warnings != in.LastInputWarning)
+  {
+    vtkWarningMacro(<< warnings);
+  }
+  in.LastInputWarning = warnings;
+
+  // 4. The opaque geometry's depth, so rays stop at it.
+  vtkInternals::Viewport vp;
+  ren->GetTiledSizeAndOrigin(&vp.Width, &vp.Height, &vp.X0, &vp.Y0);
+  if (vp.Width <= 0 || vp.Height <= 0)
+  {
+    return;
+  }
+  if (!in.CaptureDepth(rw, vp, error))
+  {
+    fail(error);
+    return;
+  }
+
+  // 5. The pass: a full-viewport quad running the walk per pixel.
+  vtkShaderProgram* program = in.PrepareRayPass(this, rw, ren, vol, vp, mode, preIntegrated, error);
+  if (!program)
+  {
+    fail(error);
+    return;
+  }
+  // Incomplete rays are drawn (1, 0, 1, 1), which the blend leaves as is:
+  // to count them, read the viewport before and after the pass.
   std::vector<unsigned char> before;
-  if (this->CountIncompleteRays && hasDepth)
+  if (this->CountIncompleteRays && vp.HasDepth)
   {
-    readColor(before);
+    in.ReadColor(rw, vp, before);
   }
-  {
-    vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
-    vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
-    vtkOpenGLState::ScopedglDepthMask depthMask(state);
-    vtkOpenGLState::ScopedglBlendFuncSeparate blendFunc(state);
-    state->vtkglDisable(GL_DEPTH_TEST);
-    state->vtkglDepthMask(GL_FALSE);
-    state->vtkglEnable(GL_BLEND);
-    // Premultiplied colour composited over what is already drawn.
-    state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    in.VAO->Bind();
-    vtkOpenGLRenderUtilities::DrawFullScreenQuad();
-    in.VAO->Release();
-  }
-  for (const Binding& b : bindings)
-  {
-    b.Texture->Deactivate();
-  }
+  in.RayPass(rw, program);
+
+  // 6. The rays the shader gave up on.
   this->NumberOfIncompleteRays = 0;
-  if (this->CountIncompleteRays && hasDepth)
+  if (this->CountIncompleteRays && vp.HasDepth)
   {
     // Only pixels this pass turned magenta count: another volume's given-up
     // rays may be magenta already.
     std::vector<unsigned char> after;
-    readColor(after);
+    in.ReadColor(rw, vp, after);
     for (std::size_t i = 0; i < after.size(); i += 4)
     {
       const bool now = after[i] == 255 && after[i + 1] == 0 && after[i + 2] == 255;

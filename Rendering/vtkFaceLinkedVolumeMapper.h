@@ -72,6 +72,14 @@ public:
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   void ReleaseGraphicsResources(vtkWindow*) override;
 
+  /**
+   * The bounds of the input's finite points: points with an infinite or NaN
+   * coordinate are left out (with a warning naming the first), so that the
+   * camera frames the mesh and not infinity.
+   */
+  double* GetBounds() override;
+  using Superclass::GetBounds;
+
   ///@{
   /**
    * Interpolation of the scalar inside cells: Automatic (0, default:

@@ -21,7 +21,7 @@ from vtkmodules.vtkRenderingCore import (
 )
 
 from . import vtkFaceLinkedReferenceRenderer
-from .reading import read_mesh  # noqa: F401  (facelinked.read_mesh; kept here for callers of scene)
+from .reading import read_mesh, vtk_messages  # noqa: F401  (facelinked.read_mesh; kept here for callers of scene)
 
 BACKGROUND = (0.1, 0.1, 0.12)
 
@@ -36,43 +36,111 @@ SCALAR_MODES = {
 }
 
 
-def pick_array(grid, name=None):
+def pick_array(grid, name=None, association=None):
     """Returns (name, association) of the array to render: the named one, or
     the active point scalars, else the first point array, else the first
-    cell array. association is 'point' or 'cell'."""
+    cell array. association is 'point' or 'cell'; when given, only arrays of
+    that association are taken. Raises UsageError (a ValueError) naming what
+    the mesh has instead."""
+    from .cli import UsageError
+
     pd, cd = grid.GetPointData(), grid.GetCellData()
+    kinds = [(pd, "point"), (cd, "cell")]
+    if association:
+        kinds = [k for k in kinds if k[1] == association]
     if name:
-        if pd.GetArray(name) is not None:
-            return name, "point"
-        if cd.GetArray(name) is not None:
-            return name, "cell"
-        raise ValueError(f"the mesh has no point or cell array named {name!r}")
-    for data, assoc in ((pd, "point"), (cd, "cell")):
+        for data, assoc in kinds:
+            if data.GetArray(name) is not None:
+                return name, assoc
+        where = [a for d, a in ((pd, "point"), (cd, "cell")) if d.GetArray(name) is not None]
+        if where:
+            raise UsageError(f"--association {association}: the array {name!r} is {where[0]} data, "
+                             f"not {association} data")
+        raise UsageError(f"--array {name}: the mesh has no point or cell array named {name!r} "
+                         f"(it has {_array_names(grid) or 'none'})")
+    for data, assoc in kinds:
         if data.GetScalars() is not None and data.GetScalars().GetName():
             return data.GetScalars().GetName(), assoc
-    for data, assoc in ((pd, "point"), (cd, "cell")):
+    for data, assoc in kinds:
         for i in range(data.GetNumberOfArrays()):
             arr = data.GetArray(i)
             if arr is not None and arr.GetName() and not arr.GetName().startswith("vtk"):
                 return arr.GetName(), assoc
+    if association:
+        raise UsageError(f"--association {association}: the mesh has no {association} array "
+                         f"(it has {_array_names(grid) or 'none'})")
     raise ValueError("the mesh has no scalar array to render")
 
 
-def array_range(grid, name, association):
+def _array_names(grid):
+    names = []
+    for data, assoc in ((grid.GetPointData(), "point"), (grid.GetCellData(), "cell")):
+        for i in range(data.GetNumberOfArrays()):
+            if data.GetArrayName(i):
+                names.append(f"{assoc} array {data.GetArrayName(i)!r}")
+    return ", ".join(names)
+
+
+class ArraySummary:
+    """The finite range of an array's first component, and how many of its
+    values are NaN or infinite."""
+
+    def __init__(self, values):
+        import numpy as np
+
+        finite = np.isfinite(values)
+        self.finite = int(finite.sum())
+        self.nan = int(np.isnan(values).sum())
+        self.infinite = int(values.size - self.finite - self.nan)
+        self.lo = float(values[finite].min()) if self.finite else 0.0
+        self.hi = float(values[finite].max()) if self.finite else 0.0
+
+
+def array_summary(grid, name, association):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
     data = grid.GetPointData() if association == "point" else grid.GetCellData()
-    return data.GetArray(name).GetRange(0)
+    values = vtk_to_numpy(data.GetArray(name))
+    return ArraySummary(values.reshape(len(values), -1)[:, 0].astype(float))
+
+
+def array_range(grid, name, association):
+    """The finite range of the array's first component."""
+    s = array_summary(grid, name, association)
+    return s.lo, s.hi
+
+
+def finite_bounds(grid):
+    """(bounds, number of points left out): the bounds of the points whose
+    coordinates are all finite. A point at infinity would frame the camera
+    on infinite bounds and draw a blank picture."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    if grid.GetPoints() is None or grid.GetNumberOfPoints() == 0:
+        return grid.GetBounds(), 0
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float)
+    ok = np.isfinite(pts).all(axis=1)
+    if ok.all():
+        return grid.GetBounds(), 0
+    if not ok.any():
+        return (0.0, 1.0, 0.0, 1.0, 0.0, 1.0), int(len(pts))
+    lo, hi = pts[ok].min(axis=0), pts[ok].max(axis=0)
+    return (lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]), int((~ok).sum())
 
 
 def diagonal(grid):
-    b = grid.GetBounds()
+    b, _ = finite_bounds(grid)
     return ((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2) ** 0.5
 
 
 def default_property(lo, hi, unit_distance, max_opacity=0.6):
     """Cool-to-warm colours and an opacity ramp from 0.05 to max_opacity
-    over [lo, hi]."""
+    over [lo, hi]. A constant array (hi == lo) gets a range centred on its
+    value, so that it shows in the middle colour at the middle opacity."""
     if hi <= lo:
-        hi = lo + 1.0
+        half = max(abs(lo) * 1e-6, 1e-12)
+        lo, hi = lo - half, lo + half
     color = vtkColorTransferFunction()
     color.AddRGBPoint(lo, 0.23, 0.30, 0.75)
     color.AddRGBPoint(0.5 * (lo + hi), 0.87, 0.87, 0.87)
@@ -96,7 +164,7 @@ def default_renderer(grid, azimuth=30.0, elevation=30.0, parallel=False, zoom=1.
     ren.SetBackground(*BACKGROUND)
     cam = ren.GetActiveCamera()
     cam.SetParallelProjection(bool(parallel))
-    bounds = grid.GetBounds()
+    bounds, _ = finite_bounds(grid)
     ren.ResetCamera(bounds)
     cam.Azimuth(azimuth)
     cam.Elevation(elevation)
@@ -223,4 +291,6 @@ def write_png(rgb, path):
     writer = vtkPNGWriter()
     writer.SetFileName(path)
     writer.SetInputData(img)
-    writer.Write()
+    with vtk_messages() as lines:
+        writer.Write()
+    return writer.GetErrorCode() == 0 and not any("ERROR" in line for line in lines())

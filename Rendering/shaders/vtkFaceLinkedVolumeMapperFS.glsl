@@ -282,6 +282,10 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
 
 vec4 Lookup(float s)
 {
+  if (isnan(s))
+  {
+    return vec4(0.0); // NaN (and infinite, uploaded as NaN) scalars are transparent
+  }
   float u = (s - uScalarRange.x) / max(uScalarRange.y - uScalarRange.x, 1e-30);
   float n = float(textureSize(uTransferFunction, 0).x);
   vec4 c = texture(uTransferFunction, vec2((clamp(u, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5));
