@@ -37,6 +37,19 @@
         ParaView's unstructured-grid volume representation without its
         tetrahedralization, rendering with vtkFaceLinkedVolumeMapper.
       </Documentation>
+      <!-- An unstructured grid, or a multiblock holding at least one (the
+           OpenFOAM reader's internal mesh beside its boundary patches): the
+           representation draws the union of the unstructured blocks. -->
+      <InputProperty name="Input" command="SetInputConnection" override="1">
+        <DataTypeDomain name="input_type" composite_data_supported="1">
+          <DataType value="vtkUnstructuredGridBase" />
+          <DataType value="vtkDataObjectTree" child_match="any">
+            <DataType value="vtkUnstructuredGridBase" />
+          </DataType>
+        </DataTypeDomain>
+        <InputArrayDomain attribute_type="cell" name="input_array_cell" optional="1" />
+        <InputArrayDomain attribute_type="point" name="input_array_point" optional="1" />
+      </InputProperty>
       <DoubleVectorProperty name="FaceLinkedSampleDistance"
                             label="Face-Linked Sample Distance"
                             command="SetSampleDistance"
@@ -112,6 +125,39 @@
         </ShareProperties>
         <ExposedProperties>
           <PropertyGroup label="Face-Linked Volume">
+            <Property name="FaceLinkedInterpolation" />
+            <Property name="FaceLinkedIntegration" />
+            <Property name="FaceLinkedSampleDistance" />
+            <Property name="FaceLinkedMaximumCrossings" />
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+
+    <!-- A multiblock of an unstructured grid and polygonal blocks (the
+         OpenFOAM reader with boundary patches selected) gets ParaView's
+         GeometryRepresentation, which has no volume: offer Face-Linked
+         Volume there too. The input domain above limits it to inputs with an
+         unstructured block. The colour map comes from the surface, as for
+         ParaView's own Volume. -->
+    <Extension name="GeometryRepresentation">
+      <Documentation>
+        Adds "Face-Linked Volume" to multiblock inputs with an unstructured block.
+      </Documentation>
+      <RepresentationType subproxy="FaceLinkedVolumeRepresentation" text="Face-Linked Volume" />
+      <SubProxy>
+        <Proxy name="FaceLinkedVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="FaceLinkedVolumeRepresentation" />
+        <ShareProperties subproxy="SurfaceRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="Face-Linked Volume">
+            <Property name="ScalarOpacityFunction" />
+            <Property name="ScalarOpacityUnitDistance" />
             <Property name="FaceLinkedInterpolation" />
             <Property name="FaceLinkedIntegration" />
             <Property name="FaceLinkedSampleDistance" />

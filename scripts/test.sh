@@ -34,7 +34,7 @@ assert \"dist-packages\" in facelinked.__file__, facelinked.__file__
 print(\"imported\", facelinked.__file__)"'
 
 step "installed ParaView plugin loads in pvpython" bash -c 'cd /tmp && env -u PYTHONPATH -u LD_LIBRARY_PATH \
-  xvfb-run -a -n 160 -s "-screen 0 640x480x24" pvpython -c "
+  xvfb-run -a -n 160 -s "-noreset -screen 0 640x480x24" pvpython -c "
 from paraview.simple import LoadPlugin
 import glob
 plugin = glob.glob(\"/usr/local/lib/paraview-*/plugins/FaceLinked/FaceLinked.so\")[0]

@@ -5,6 +5,7 @@
 #include "vtkAppendFilter.h"
 #include "vtkCompositeDataIterator.h"
 #include "vtkCompositeDataSet.h"
+#include "vtkDataSet.h"
 #include "vtkSmartPointer.h"
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
@@ -47,9 +48,12 @@ int vtkFaceLinkedVolumeRepresentation::RequestData(
   if (inputVector[0]->GetNumberOfInformationObjects() == 1)
   {
     vtkDataObject* input = vtkDataObject::GetData(inputVector[0], 0);
+    bool unstructured = false;
+    vtkIdType otherCells = 0; // cells of inputs or blocks that are not unstructured grids
     if (auto* grid = vtkUnstructuredGrid::SafeDownCast(input))
     {
       this->Grid->ShallowCopy(grid);
+      unstructured = true;
     }
     else if (auto* composite = vtkCompositeDataSet::SafeDownCast(input))
     {
@@ -68,12 +72,31 @@ int vtkFaceLinkedVolumeRepresentation::RequestData(
           append->AddInputData(block);
           ++blocks;
         }
+        else if (auto* other = vtkDataSet::SafeDownCast(it->GetCurrentDataObject()))
+        {
+          otherCells += other->GetNumberOfCells();
+        }
       }
       if (blocks > 0)
       {
         append->Update();
         this->Grid->ShallowCopy(append->GetOutput());
       }
+      unstructured = blocks > 0;
+    }
+    // ParaView offers the representation for any input of its Geometry
+    // representation (a multiblock with polygonal patches needs that): say
+    // why nothing is drawn for one without an unstructured grid. An empty
+    // piece of a distributed grid is normal and says nothing.
+    if (auto* ds = vtkDataSet::SafeDownCast(input))
+    {
+      otherCells += unstructured ? 0 : ds->GetNumberOfCells();
+    }
+    if (input && !unstructured && otherCells > 0)
+    {
+      vtkWarningMacro(<< "Face-Linked Volume draws unstructured grids (3D cells and polyhedra); "
+                      << "this input is a " << input->GetClassName() << ", which has none: "
+                      << "nothing is drawn");
     }
     if (this->Grid->GetNumberOfCells() > 0)
     {

@@ -14,6 +14,24 @@ if (FACELINKED_PVBATCH AND DEFINED FACELINKED_PLUGIN_FILE)
         "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline/pv_flange.png"
         "${CMAKE_CURRENT_BINARY_DIR}")
     set_tests_properties(paraview.plugin_np${np} PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
+    # Client and server (facelinked-pvserver on np ranks, pvpython client).
+    if (np LESS 4)
+      add_test(NAME paraview.pvserver_np${np}
+        COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_pvserver_check.sh" ${np}
+          "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}"
+          "${CMAKE_SOURCE_DIR}/Python/facelinked/data/flange.vtu"
+          "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline/pv_flange.png"
+          "${CMAKE_CURRENT_BINARY_DIR}")
+      set_tests_properties(paraview.pvserver_np${np} PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
+    endif ()
+    # Inputs beyond one .vtu: OpenFOAM with patches, a non-manifold face.
+    if (np LESS 4)
+      add_test(NAME paraview.inputs_np${np}
+        COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_pv_input_check.sh" ${np}
+          "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}" "${FACELINKED_PYTHONPATH}"
+          "${CMAKE_CURRENT_BINARY_DIR}")
+      set_tests_properties(paraview.inputs_np${np} PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
+    endif ()
   endforeach ()
 endif ()
 

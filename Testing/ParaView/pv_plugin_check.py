@@ -1,13 +1,16 @@
-"""Runs under facelinked-pvbatch (and mpiexec -n N facelinked-pvbatch):
-the launcher has loaded the FaceLinked plugin; checks the Face-Linked Grid
-filter's statistics, renders the flange with the Face-Linked Volume
-representation and writes a screenshot.
+"""Runs under facelinked-pvbatch (and mpiexec -n N facelinked-pvbatch), or
+under facelinked-pvpython as the client of a facelinked-pvserver (set
+FACELINKED_PVSERVER to host:port): the launchers have loaded the FaceLinked
+plugin; checks the Face-Linked Grid filter's statistics, renders the flange
+with the Face-Linked Volume representation and writes a screenshot.
 
     facelinked-pvbatch pv_plugin_check.py MESH.vtu OUT.png
 """
 
+import os
 import sys
 
+import paraview.simple
 from paraview.simple import (
     ColorBy,
     GetActiveCamera,
@@ -24,9 +27,10 @@ from paraview.simple import (
 from paraview import servermanager
 from paraview.simple import GroupDatasets, RedistributeDataSet
 
-import paraview.simple
-
 mesh, out = sys.argv[1:3]
+if os.environ.get("FACELINKED_PVSERVER"):
+    host, port = os.environ["FACELINKED_PVSERVER"].rsplit(":", 1)
+    paraview.simple.Connect(host, int(port))
 # Loaded at start-up by the launcher (PV_PLUGIN_PATH), not by this script.
 assert hasattr(paraview.simple, "FaceLinkedGrid"), "the launcher did not load the FaceLinked plugin"
 FaceLinkedGrid = paraview.simple.FaceLinkedGrid
@@ -49,7 +53,8 @@ assert grid.GetDataInformation().GetNumberOfCells() == 16785
 # Several ranks: partition the grid for real first (RedistributeDataSet
 # duplicates the cells on partition boundaries and marks the copies as
 # ghost cells, which the mapper must not draw twice).
-ranks = servermanager.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
+ranks = servermanager.ActiveConnection.GetNumberOfDataPartitions()
+print("data ranks:", ranks)
 # A multiblock input (as the OpenFOAM reader gives) must render the same:
 # the representation takes the union of its unstructured-grid blocks.
 shown = GroupDatasets(Input=[reader])
@@ -60,15 +65,11 @@ if ranks > 1:
 
 view = GetRenderView()
 # ParaView decides at start-up, by opening a test window on every rank,
-# whether the server ranks can render. Under Xvfb with several ranks that
-# probe fails now and then on this platform, also with no plugin loaded
-# (1 run in 10 with a bare view here); ParaView then prints "require remote
-# rendering which, however, is not available" and the render does not
-# finish. That is not what this check tests, so say so with a distinct exit
-# status (EX_TEMPFAIL) and let run_pv_check.sh start again.
-if ranks > 1 and not view.GetClientSideObject().GetRemoteRenderingAvailable():
-    print("ParaView's rendering probe failed on this start (platform); retry")
-    sys.exit(75)
+# whether the server ranks can render; it failed now and then under Xvfb
+# until Xvfb ran with -noreset (run_pv_check.sh says why). Fail clearly if
+# it does.
+assert ranks == 1 or view.GetClientSideObject().GetRemoteRenderingAvailable(), (
+    "ParaView's start-up rendering probe failed on a rank (no usable X display there)")
 view.ViewSize = [320, 240]
 view.Background = [0.1, 0.1, 0.12]
 try:

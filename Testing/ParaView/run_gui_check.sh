@@ -11,11 +11,11 @@ mkdir -p "$outdir"
 result="$outdir/gui_result.txt"
 saved="$outdir/gui_flange_appended.vtu"
 rm -f "$result" "$saved"
-timeout 120 xvfb-run -a -n 139 -s "-screen 0 640x480x24" "$launchers/facelinked-pvpython" \
+timeout 120 xvfb-run -a -n 139 -s "-noreset -screen 0 640x480x24" "$launchers/facelinked-pvpython" \
   -c "from paraview.simple import *; SaveData('$saved', proxy=XMLUnstructuredGridReader(FileName=['$mesh']))" \
   || { echo "pvpython could not save the appended copy"; exit 1; }
 FACELINKED_GUI_RESULT="$result" FACELINKED_MESH="$saved" \
-  timeout 300 xvfb-run -a -n 140 -s "-screen 0 1280x1024x24" \
+  timeout 300 xvfb-run -a -n 140 -s "-noreset -screen 0 1280x1024x24" \
   "$launchers/facelinked-paraview" --script="$here/gui_load_check.py" --exit
 rc=$?
 cat "$result" 2>/dev/null || echo "the GUI wrote no result"

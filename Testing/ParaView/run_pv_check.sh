@@ -12,7 +12,7 @@ mkdir -p "$outdir"
 out="$outdir/pv_flange_np$np.png"
 saved="$outdir/pv_flange_np${np}_appended.vtu"
 rm -f "$out" "$saved"
-timeout 120 xvfb-run -a -n $((130 + np)) -s "-screen 0 640x480x24" "$launchers/facelinked-pvpython" \
+timeout 120 xvfb-run -a -n $((130 + np)) -s "-noreset -screen 0 640x480x24" "$launchers/facelinked-pvpython" \
   -c "from paraview.simple import *; SaveData('$saved', proxy=XMLUnstructuredGridReader(FileName=['$mesh']))"
 grep -q 'format="appended"' "$saved" || { echo "ParaView did not write appended data"; exit 1; }
 if [ "$np" -gt 1 ]; then
@@ -20,26 +20,20 @@ if [ "$np" -gt 1 ]; then
 else
   launch=("$launchers/facelinked-pvbatch")
 fi
-# ParaView's own start-up rendering probe (a test window on every rank)
-# fails now and then under Xvfb here: either it reports that the ranks
-# cannot render (the check script then exits with status 75, see
-# pv_plugin_check.py) or Xlib refuses the connection and the rank aborts
-# with "bad X server connection". Neither is what this check tests, so start
-# again, at most three times. Each attempt is bounded so that a hang fails
-# the test in minutes rather than at ctest's limit. A display number of its
-# own per rank count, so that concurrent xvfb-run calls cannot race for one.
+# Xvfb runs with -noreset: by default an X server resets when its last
+# client disconnects, and a connection opened during that reset fails
+# ("bad X server connection", EAGAIN in xcb_connect). ParaView's start-up
+# rendering probe opens and closes a window on every rank, so on several
+# ranks one rank's probe often closed the last connection while another
+# connected (3 of 10 runs of a bare pvbatch on 2 ranks here). With -noreset
+# no run failed in 10, and XOpenDisplay from 4 processes at once failed 0
+# times in 800 (instead of 320). The run is bounded so that a hang fails in
+# minutes rather than at ctest's limit.
 log="$outdir/pv_flange_np$np.log"
-for attempt in 1 2 3; do
-  rc=0
-  timeout 180 xvfb-run -a -n $((120 + np)) -s "-screen 0 1024x768x24" \
-    "${launch[@]}" "$here/pv_plugin_check.py" "$saved" "$out" \
-    > "$log" 2>&1 || rc=$?
-  cat "$log"
-  if [ "$rc" -ne 75 ] && ! { [ "$rc" -ne 0 ] && grep -q "bad X server connection" "$log"; }; then
-    break
-  fi
-  echo "attempt $attempt: ParaView's rendering probe failed under Xvfb; starting again"
-done
+rc=0
+timeout 180 xvfb-run -a -n $((120 + np)) -s "-noreset -screen 0 1024x768x24" \
+  "${launch[@]}" "$here/pv_plugin_check.py" "$saved" "$out" > "$log" 2>&1 || rc=$?
+cat "$log"
 if [ "$rc" -ne 0 ]; then
   echo "pvbatch on $np rank(s) failed with status $rc" >&2
   exit "$rc"

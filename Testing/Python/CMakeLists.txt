@@ -21,7 +21,7 @@ endforeach ()
 find_program(FACELINKED_XVFB_RUN xvfb-run)
 if (FACELINKED_XVFB_RUN)
   add_test(NAME gl.xvfb_mapper
-    COMMAND "${FACELINKED_XVFB_RUN}" -a -n 150 -s "-screen 0 1024x768x24"
+    COMMAND "${FACELINKED_XVFB_RUN}" -a -n 150 -s "-noreset -screen 0 1024x768x24"
       "${FACELINKED_SYSTEM_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/xvfb_mapper_check.py"
     WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
   set_tests_properties(gl.xvfb_mapper PROPERTIES
