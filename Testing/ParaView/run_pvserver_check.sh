@@ -41,7 +41,9 @@ for _ in $(seq 300); do grep -q "Accepting connection" "$slog" && break; sleep 0
 grep -q "Accepting connection" "$slog" || { echo "pvserver did not start"; cat "$slog"; exit 1; }
 clog="$outdir/pvserver_client_np$np.log"
 rc=0
-FACELINKED_PVSERVER="localhost:$port" timeout 240 "$launchers/facelinked-pvpython" \
+# 127.0.0.1, not localhost: a fresh Debian root may have no /etc/hosts entry
+# for localhost, and the client then fails with "Unknown host".
+FACELINKED_PVSERVER="127.0.0.1:$port" timeout 240 "$launchers/facelinked-pvpython" \
   "$here/pv_plugin_check.py" "$saved" "$out" > "$clog" 2>&1 || rc=$?
 cat "$clog"
 echo "--- server log"
