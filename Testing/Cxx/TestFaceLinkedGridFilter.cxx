@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include "TestCheck.h"
 
 #include <iostream>
@@ -212,6 +213,8 @@ int TestRoundTrip(const std::string& dir)
   reader->SetFileName(file.c_str());
   reader->Update();
   vtkUnstructuredGrid* back = reader->GetOutput();
+  // Left behind, the file lands in whichever folder the test ran from.
+  std::remove(file.c_str());
   CHECK(back->GetFieldData()->GetArray("FaceLinked.Planes") != nullptr);
   CHECK(back->GetFieldData()->GetArray("FaceLinked.Planes")->GetNumberOfTuples() ==
     filter->GetNumberOfFaces());
