@@ -10,8 +10,16 @@ set(classes
   Rendering/vtkFaceLinkedVolumeMapper)
 
 # GLSL sources, embedded as C strings (named after their class).
+# The fragment shader and its pieces (vtkFaceLinkedVolumeMapperFS.glsl lists
+# them; the mapper substitutes them for its //VTK::FaceLinked:: tags).
 set(shader_files
-  Rendering/shaders/vtkFaceLinkedVolumeMapperFS.glsl)
+  Rendering/shaders/vtkFaceLinkedVolumeMapperFS.glsl
+  Rendering/shaders/vtkFaceLinkedStructureFS.glsl
+  Rendering/shaders/vtkFaceLinkedPolygonFS.glsl
+  Rendering/shaders/vtkFaceLinkedEntriesFS.glsl
+  Rendering/shaders/vtkFaceLinkedOpticsFS.glsl
+  Rendering/shaders/vtkFaceLinkedMeanValueFS.glsl
+  Rendering/shaders/vtkFaceLinkedWalkFS.glsl)
 set(shader_sources)
 set(shader_headers)
 foreach (shader_file IN LISTS shader_files)

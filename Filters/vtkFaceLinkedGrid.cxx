@@ -2,7 +2,6 @@
 
 #include "vtkFaceLinkedStructureArrays.h"
 
-#include "FaceLinkedTraversal.h"
 
 #include "vtkCellData.h"
 #include "vtkFieldData.h"
@@ -57,75 +56,19 @@ int vtkFaceLinkedGrid::RequestData(
 
   this->UpdateProgress(0.0);
   const std::vector<double> points = fla::PointsAsDouble(input);
-  const fla::GridCells cells(input, points);
-  this->NumberOfGhostCells = cells.Counts.Ghosts;
-  const vtkIdType unsupported = cells.Counts.Unsupported + cells.Counts.BrokenFaceStreams;
-  const std::string left = fla::ExtractWarnings(cells.Counts, input->GetNumberOfCells());
-  if (!left.empty())
-  {
-    vtkWarningMacro(<< left);
-  }
-  this->UpdateProgress(0.2);
-
   facelinked::FaceLinkedStructure structure;
-  const facelinked::BuildResult result = facelinked::BuildFaceLinkedStructure(
-    cells, structure, [this](double f) { this->UpdateProgress(0.2 + 0.7 * f); });
-  if (!result.Warnings.empty())
+  fla::BuildReport report;
+  fla::Build(input, points, structure, report,
+    [this](double f) { this->UpdateProgress(0.2 + 0.7 * f); }, this->CheckOverlaps);
+  this->UpdateProgress(0.9);
+  if (!report.Warnings.empty())
   {
-    std::ostringstream msg;
-    msg << "the input has problems (" << result.Stats.SkippedCells << " 3D cells skipped";
-    if (result.Stats.DegenerateFaces > 0)
-    {
-      msg << ", " << result.Stats.DegenerateFaces << " faces with fewer than 3 vertices dropped";
-    }
-    if (result.Stats.OverlappingFaces > 0)
-    {
-      msg << ", " << result.Stats.OverlappingFaces << " shared faces with both cells on one side";
-    }
-    msg << "):";
-    for (const std::string& w : result.Warnings)
-    {
-      msg << "\n  " << w;
-    }
-    if (result.Warnings.size() >= 20)
-    {
-      msg << "\n  ... (the first 20 shown)";
-    }
-    vtkWarningMacro(<< msg.str());
+    vtkWarningMacro(<< report.Warnings);
   }
-
-  facelinked::Statistics st = result.Stats;
-  if (result.Ok && this->CheckOverlaps)
-  {
-    // Parts of the mesh that overlap without sharing faces (overset grids,
-    // appended blocks): a winding-number test at every boundary face.
-    const facelinked::FaceLinkedTracer tracer(
-      structure, points.data(), static_cast<std::int64_t>(points.size() / 3));
-    std::int64_t overlapping = 0;
-    const std::vector<facelinked::CellOverlap> overlaps = tracer.FindOverlappingCells(overlapping);
-    st.OverlappingCells = overlapping;
-    if (overlapping > 0)
-    {
-      std::ostringstream msg;
-      msg << overlapping
-          << " cells lie inside another part of the mesh without sharing a face with it "
-             "(overlapping or appended blocks); rays there render each point once, with the "
-             "scalar of the part they enter first:";
-      for (const facelinked::CellOverlap& o : overlaps)
-      {
-        msg << "\n  cell " << o.Cell << " (its boundary face " << o.BoundaryFace << ")";
-        if (o.Other != facelinked::NoCell)
-        {
-          msg << " lies inside cell " << o.Other;
-        }
-      }
-      if (overlapping > static_cast<std::int64_t>(overlaps.size()))
-      {
-        msg << "\n  ...";
-      }
-      vtkWarningMacro(<< msg.str());
-    }
-  }
+  const facelinked::BuildResult& result = report.Result;
+  const facelinked::Statistics& st = result.Stats;
+  this->NumberOfGhostCells = report.Counts.Ghosts;
+  const vtkIdType unsupported = report.Counts.Unsupported + report.Counts.BrokenFaceStreams;
   this->NumberOfCells = st.Cells;
   this->NumberOfSkippedCells = st.SkippedCells + unsupported;
   this->NumberOfFaces = st.Faces;
@@ -141,6 +84,7 @@ int vtkFaceLinkedGrid::RequestData(
   this->NumberOfDegenerateFaces = st.DegenerateFaces;
   this->NumberOfOverlappingFaces = st.OverlappingFaces;
   this->NumberOfOverlappingCells = st.OverlappingCells;
+  this->NumberOfFannedFaces = st.FannedFaces;
   this->BytesPerFace = st.BytesPerFace;
   this->BuildTime = st.BuildSeconds;
 

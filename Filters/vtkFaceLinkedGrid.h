@@ -25,7 +25,7 @@
  * | FaceLinked.Cells            | vtkIdType    | F x 2 | front cell id, back cell id (-1 = none); attribution, not topology |
  * | FaceLinked.Origin           | double       | 1 x 3 | frame origin of the planes (centre of the bounds) |
  * | FaceLinked.Fingerprint      | unsigned long long | 1 x 3 | points, cells, hash of points and cells: detects a stale structure |
- * | FaceLinked.Statistics       | double       | 1 x 17 | the statistics below, named components |
+ * | FaceLinked.Statistics       | double       | 1 x 18 | the statistics below, named components |
  *
  * Supported cells: VTK_TETRA, VTK_HEXAHEDRON, VTK_VOXEL, VTK_WEDGE,
  * VTK_PYRAMID, VTK_PENTAGONAL_PRISM, VTK_HEXAGONAL_PRISM and VTK_POLYHEDRON.
@@ -104,6 +104,12 @@ public:
    * the scalar of the part the ray entered first.
    */
   vtkGetMacro(NumberOfOverlappingCells, vtkIdType);
+  /**
+   * Faces whose non-planarity exceeds FanNonPlanarity (1e-6 of their size):
+   * the walk crosses them as fans of triangles around their vertex average,
+   * watertight (FaceLinkedConstants.h).
+   */
+  vtkGetMacro(NumberOfFannedFaces, vtkIdType);
   vtkGetMacro(BytesPerFace, double);
   vtkGetMacro(BuildTime, double);
   ///@}
@@ -154,6 +160,7 @@ protected:
   vtkIdType NumberOfDegenerateFaces = 0;
   vtkIdType NumberOfOverlappingFaces = 0;
   vtkIdType NumberOfOverlappingCells = 0;
+  vtkIdType NumberOfFannedFaces = 0;
   double BytesPerFace = 0.0;
   double BuildTime = 0.0;
   std::string LastError;

@@ -1,6 +1,8 @@
 // vtkFaceLinkedStructureArrays.cxx: see the header.
 #include "vtkFaceLinkedStructureArrays.h"
 
+#include "FaceLinkedTraversal.h"
+
 #include "vtkCellArray.h"
 #include "vtkCellType.h"
 #include "vtkDataArray.h"
@@ -35,8 +37,9 @@ const char* const StatisticsName = "FaceLinked.Statistics";
 const char* const StatisticNames[] = { "Cells", "SkippedCells", "Faces", "BoundaryFaces",
   "MinFacesPerCell", "AverageFacesPerCell", "MaxFacesPerCell", "MaxVerticesPerFace",
   "MaxFaceNonPlanarity", "NonConvexCells", "NonManifoldFaces", "BytesPerFace",
-  "BuildSeconds", "DuplicateCells", "DegenerateFaces", "OverlappingFaces", "OverlappingCells" };
-const int NumberOfStatistics = 17;
+  "BuildSeconds", "DuplicateCells", "DegenerateFaces", "OverlappingFaces", "OverlappingCells",
+  "FannedFaces" };
+const int NumberOfStatistics = 18;
 
 namespace
 {
@@ -413,8 +416,8 @@ void Store(const facelinked::FaceLinkedStructure& s, const facelinked::Statistic
     double(st.MaxFacesPerCell), double(st.MaxVerticesPerFace), st.MaxFaceNonPlanarity,
     double(st.NonConvexCells), double(st.NonManifoldFaces), st.BytesPerFace, st.BuildSeconds,
     double(st.DuplicateCells), double(st.DegenerateFaces), double(st.OverlappingFaces),
-    double(st.OverlappingCells) };
-  static_assert(sizeof(values) / sizeof(values[0]) == 17, "one value per statistic name");
+    double(st.OverlappingCells), double(st.FannedFaces) };
+  static_assert(sizeof(values) / sizeof(values[0]) == 18, "one value per statistic name");
   for (int k = 0; k < NumberOfStatistics; ++k)
   {
     stats->SetComponentName(k, StatisticNames[k]);
@@ -443,8 +446,15 @@ bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::st
   auto* cellsArray = vids ? Get<vtkIdTypeArray>(fd, CellsName, 2, nf, why) : nullptr;
   auto* origin = cellsArray ? Get<vtkDoubleArray>(fd, OriginName, 3, 1, why) : nullptr;
   auto* fp = origin ? Get<vtkTypeUInt64Array>(fd, FingerprintName, 3, 1, why) : nullptr;
-  if (!fp)
+  // The statistics also say which FaceLinked wrote the arrays: flags of
+  // other versions mean other things (fans, winding), so take only ours.
+  auto* stats = fp ? Get<vtkDoubleArray>(fd, StatisticsName, NumberOfStatistics, 1, why) : nullptr;
+  if (!stats)
   {
+    if (fp && fd->GetAbstractArray(StatisticsName))
+    {
+      why = "it was written by another version of FaceLinked";
+    }
     return false;
   }
   unsigned long long current[3];
@@ -461,6 +471,7 @@ bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::st
   s = facelinked::FaceLinkedStructure();
   s.Origin = { origin->GetTypedComponent(0, 0), origin->GetTypedComponent(0, 1),
     origin->GetTypedComponent(0, 2) };
+  s.PartsOverlap = stats->GetTypedComponent(0, 16) > 0.0; // OverlappingCells
   s.Planes.resize(static_cast<std::size_t>(nf));
   s.FrontLink.resize(nf);
   s.BackLink.resize(nf);
@@ -518,6 +529,76 @@ bool Load(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s, std::st
   return true;
 }
 
+bool Build(vtkUnstructuredGrid* grid, const std::vector<double>& points,
+  facelinked::FaceLinkedStructure& s, BuildReport& report,
+  const std::function<void(double)>& progress, bool checkOverlaps)
+{
+  const GridCells cells(grid, points);
+  report.Counts = cells.Counts;
+  report.Result = facelinked::BuildFaceLinkedStructure(cells, s, progress);
+  facelinked::Statistics& st = report.Result.Stats;
+  std::ostringstream msg;
+  msg << ExtractWarnings(cells.Counts, grid->GetNumberOfCells());
+  if (!report.Result.Warnings.empty())
+  {
+    msg << "the input has problems (" << st.SkippedCells << " 3D cells skipped";
+    if (st.DegenerateFaces > 0)
+    {
+      msg << ", " << st.DegenerateFaces << " faces with fewer than 3 vertices dropped";
+    }
+    if (st.OverlappingFaces > 0)
+    {
+      msg << ", " << st.OverlappingFaces << " shared faces with both cells on one side";
+    }
+    msg << "):";
+    for (const std::string& w : report.Result.Warnings)
+    {
+      msg << "\n  " << w;
+    }
+    if (report.Result.Warnings.size() >= 20)
+    {
+      msg << "\n  ... (the first 20 shown)";
+    }
+    msg << "\n";
+  }
+  if (report.Result.Ok && checkOverlaps)
+  {
+    // Parts of the mesh that overlap without sharing faces (overset grids,
+    // appended blocks): a winding-number test at every boundary face.
+    const facelinked::FaceLinkedTracer tracer(s, points.data(), static_cast<std::int64_t>(points.size() / 3));
+    std::int64_t overlapping = 0;
+    const std::vector<facelinked::CellOverlap> overlaps = tracer.FindOverlappingCells(overlapping);
+    st.OverlappingCells = overlapping;
+    s.PartsOverlap = overlapping > 0;
+    if (overlapping > 0)
+    {
+      msg << overlapping
+          << " cells lie inside another part of the mesh without sharing a face with it "
+             "(overlapping or appended blocks); rays there render each point once, with the "
+             "scalar of the part they enter first:";
+      for (const facelinked::CellOverlap& o : overlaps)
+      {
+        msg << "\n  cell " << o.Cell << " (its boundary face " << o.BoundaryFace << ")";
+        if (o.Other != facelinked::NoCell)
+        {
+          msg << " lies inside cell " << o.Other;
+        }
+      }
+      if (overlapping > static_cast<std::int64_t>(overlaps.size()))
+      {
+        msg << "\n  ...";
+      }
+      msg << "\n";
+    }
+  }
+  report.Warnings = msg.str();
+  if (!report.Result.Ok)
+  {
+    report.Error = report.Result.Errors.empty() ? "build failed" : report.Result.Errors.front();
+  }
+  return report.Result.Ok;
+}
+
 bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
   std::vector<double>& points, std::string& why, std::string& warnings,
   const std::function<void(double)>& progress, bool* loaded)
@@ -540,24 +621,19 @@ bool Obtain(vtkUnstructuredGrid* grid, facelinked::FaceLinkedStructure& s,
     }
     warnings += "ignoring the attached face-linked structure (" + loadWhy + "); rebuilding it. ";
   }
-  const GridCells cells(grid, points);
-  warnings += ExtractWarnings(cells.Counts, grid->GetNumberOfCells());
-  const facelinked::BuildResult r = facelinked::BuildFaceLinkedStructure(cells, s, progress);
-  for (const std::string& w : r.Warnings)
-  {
-    warnings += w + ". ";
-  }
-  if (!r.Ok)
+  BuildReport report;
+  const bool ok = Build(grid, points, s, report, progress, true);
+  warnings += report.Warnings;
+  if (!ok)
   {
     std::ostringstream msg;
-    for (const std::string& e : r.Errors)
+    for (const std::string& e : report.Result.Errors)
     {
       msg << e << "; ";
     }
     why = msg.str();
-    return false;
   }
-  return true;
+  return ok;
 }
 
 } // namespace vtkFaceLinkedStructureArrays

@@ -83,6 +83,23 @@ private:
 /// cells excepted: they are expected), or "".
 std::string ExtractWarnings(const ExtractCounts& counts, vtkIdType numberOfCells);
 
+/// What Build reports besides the structure.
+struct BuildReport
+{
+  ExtractCounts Counts;
+  facelinked::BuildResult Result;
+  std::string Warnings; ///< the sentences to warn with, or ""
+  std::string Error;    ///< the first error when the build failed
+};
+
+/// Builds the structure of `grid` (its points as doubles in `points`) and,
+/// with checkOverlaps, looks for parts that overlap without sharing faces
+/// (FaceLinkedTracer::FindOverlappingCells; sets s.PartsOverlap). The one
+/// build of vtkFaceLinkedGrid and of every consumer that builds its own.
+bool Build(vtkUnstructuredGrid* grid, const std::vector<double>& points,
+  facelinked::FaceLinkedStructure& s, BuildReport& report,
+  const std::function<void(double)>& progress = {}, bool checkOverlaps = true);
+
 /// A hash of the grid's points and cells (3 numbers: points, cells, hash).
 void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3]);
 

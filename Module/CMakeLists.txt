@@ -4,6 +4,8 @@ add_library(FaceLinkedCore OBJECT
   FaceLinkedStructure.cxx
   FaceLinkedTraversal.cxx
   FaceLinkedGPULayout.cxx
+  FaceLinkedFloatTracer.cxx
+  FaceLinkedConstants.cxx
   EmissionAbsorption.cxx
   PreIntegration.cxx)
 target_include_directories(FaceLinkedCore PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -23,10 +23,13 @@ std::size_t GPUStructure::Bytes() const
 namespace
 {
 
-// Faces whose polygon a walk with cell scalars may need: boundary faces
-// (entry tests), faces of non-convex cells, and faces coplanar with another
-// face of one of their cells (hanging-node ties). Other faces carry no
-// vertices on the GPU.
+// Faces whose polygon a walk with cell scalars may need (FaceLinkedWalk.h's
+// rules): boundary faces (entry tests), faces of non-convex cells, fanned
+// faces and every face of a cell with one (the holder rule tests planar
+// faces' polygons beside a fan), and faces coplanar with another face of
+// one of their cells (hanging-node ties). Other faces carry no vertices on
+// the GPU. TestFaceLinkedTraversal checks that the float walk is the same
+// with and without them.
 std::vector<char> FacesNeedingPolygons(const FaceLinkedStructure& s, double diag)
 {
   const std::size_t nf = s.NumberOfFaces();
@@ -34,7 +37,7 @@ std::vector<char> FacesNeedingPolygons(const FaceLinkedStructure& s, double diag
   std::unordered_map<std::int64_t, std::vector<FaceId>> facesOf;
   for (FaceId f = 0; f < nf; ++f)
   {
-    need[f] = s.IsBoundary(f) || (s.Flags[f] & (FrontCellNonConvex | BackCellNonConvex)) != 0;
+    need[f] = s.IsBoundary(f) || (s.Flags[f] & (FrontCellNonConvex | BackCellNonConvex | Fanned)) != 0;
     facesOf[s.FrontCell[f]].push_back(f);
     if (!s.IsBoundary(f))
     {
@@ -43,6 +46,12 @@ std::vector<char> FacesNeedingPolygons(const FaceLinkedStructure& s, double diag
   }
   for (const auto& [cell, faces] : facesOf)
   {
+    const bool fanned = std::any_of(faces.begin(), faces.end(),
+      [&](FaceId f) { return (s.Flags[f] & Fanned) != 0; });
+    for (FaceId f : faces)
+    {
+      need[f] = need[f] || fanned;
+    }
     for (std::size_t i = 0; i < faces.size(); ++i)
     {
       for (std::size_t j = i + 1; j < faces.size(); ++j)
@@ -105,23 +114,17 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
   }
   for (std::size_t f = 0; f < nf; ++f)
   {
-    const glm::dvec4& p = s.Planes[f];
+    // A fanned face's record holds its fan's centre (computed in double,
+    // as the reference's fan): the walk never needs its plane.
+    const glm::dvec4 p = (s.Flags[f] & Fanned)
+      ? glm::dvec4(tracer.FanCentre(static_cast<FaceId>(f)), 0.0)
+      : s.Planes[f];
     out.Planes[f] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z),
       static_cast<float>(p.w) };
     out.Topology[f] = { s.FrontLink[f], s.BackLink[f], s.Flags[f],
       static_cast<std::uint32_t>(out.VertexIds.size()) };
     if (need[f])
     {
-      // The winding bit: 3D mean value coordinates orient each face's fan
-      // triangles away from the cell, which needs the stored winding's sense
-      // relative to the plane (Newell, not one triangle: see
-      // MeanValueCoordinates3D.h).
-      std::vector<glm::dvec3> poly;
-      tracer.FacePolygon(static_cast<FaceId>(f), poly);
-      if (glm::dot(NewellNormal(poly.data(), poly.size()), glm::dvec3(p)) > 0.0)
-      {
-        out.Topology[f].Flags |= GPUWindingAlongNormal;
-      }
       for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
       {
         out.VertexIds.push_back(pointIndex(s.VertexIds[k]));

@@ -5,13 +5,13 @@
 // the structure's local frame (world minus FaceLinkedStructure::Origin).
 //
 // Per face f, always (32 bytes):
-//   uFacePlanes    RGBA32F   (n.x, n.y, n.z, d)     plane towards the front cell
+//   uFacePlanes    RGBA32F   (n.x, n.y, n.z, d)     plane towards the front cell;
+//                            for a fanned face (flag FL_FANNED) instead its
+//                            fan's centre (x, y, z, 0): a fan needs no plane
 //   uFaceTopology  RGBA32UI  (front link, back link, flags, first vertex)
 //                  back link 0xFFFFFFFF on boundary faces; flags as in
-//                  FlagBits, plus GPUWindingAlongNormal (bit 4) on faces
-//                  uploaded with their polygon whose stored vertex order
-//                  winds counter-clockwise about the plane normal; the
-//                  face's vertex ids are uVertexIds[first ..
+//                  FlagBits (FaceLinkedConstants.h names them for the
+//                  shaders); the face's vertex ids are uVertexIds[first ..
 //                  first of f+1): the record array has one sentinel record
 //                  at index F holding the end offset.
 // Per vertex reference (4 bytes) and per point (16 bytes), for the polygon
@@ -62,9 +62,6 @@ struct GPUBVHNode
   float HiX, HiY, HiZ, Count;
 };
 
-/// Topology flag bit beyond FlagBits (see the layout above).
-inline constexpr std::uint32_t GPUWindingAlongNormal = 1u << 4;
-
 static_assert(sizeof(GPUFacePlane) == 16, "one RGBA32F texel");
 static_assert(sizeof(GPUFaceTopology) == 16, "one RGBA32UI texel");
 static_assert(offsetof(GPUFaceTopology, FirstVertex) == 12, "w channel");
@@ -93,8 +90,9 @@ class FaceLinkedTracer;
 /// allPolygons: every face keeps its vertices (point scalars: mean value
 /// coordinates on every face). Otherwise (cell scalars) only the faces that
 /// may need a polygon test keep them: boundary faces, faces of non-convex
-/// cells, faces coplanar with another face of their cell; the others get an
-/// empty vertex range, and only the points those faces use are uploaded.
+/// cells, faces coplanar with another face of their cell, and fanned faces
+/// (their fans are their vertices); the others get an empty vertex range,
+/// and only the points those faces use are uploaded.
 /// Returns false when an index would not fit the float-encoded BVH (2^24).
 bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out);
 

@@ -11,6 +11,7 @@
 //   4. per cell, in parallel: convexity, and a check of every loop.
 #include "FaceLinkedStructure.h"
 
+#include "FaceLinkedConstants.h"
 #include "Parallel.h"
 #include "PolygonGeometry.h"
 
@@ -26,6 +27,11 @@
 
 namespace facelinked
 {
+
+static_assert(PhiIsFront == FlagPhiIsFront && BetaIsFront == FlagBetaIsFront &&
+    FrontCellNonConvex == FlagFrontCellNonConvex && BackCellNonConvex == FlagBackCellNonConvex &&
+    WindingAlongNormal == FlagWindingAlongNormal && Fanned == FlagFanned,
+  "FlagBits and FaceLinkedConstants.h name the same bits");
 
 void CellFaces::Clear()
 {
@@ -731,7 +737,7 @@ BuildResult BuildFaceLinkedStructure(
   const int faceChunks = NumberOfChunks(static_cast<std::int64_t>(numFaces));
   struct FaceStats
   {
-    std::int64_t Boundary = 0, MaxVertices = 0;
+    std::int64_t Boundary = 0, MaxVertices = 0, Fanned = 0;
     double MaxNonPlanarity = 0.0;
   };
   std::vector<FaceStats> faceStats(static_cast<std::size_t>(faceChunks));
@@ -744,9 +750,12 @@ BuildResult BuildFaceLinkedStructure(
       {
         const std::int64_t vb = s.VertexOffsets[f], ve = s.VertexOffsets[f + 1];
         poly.clear();
+        double magnitude = 0.0; // largest input coordinate of the face
         for (std::int64_t i = vb; i < ve; ++i)
         {
-          poly.push_back(PointOf(cells, s.VertexIds[i]) - s.Origin);
+          const glm::dvec3 p = PointOf(cells, s.VertexIds[i]);
+          magnitude = std::max({ magnitude, std::abs(p.x), std::abs(p.y), std::abs(p.z) });
+          poly.push_back(p - s.Origin);
         }
         glm::dvec3 normal = NewellNormal(poly.data(), poly.size());
         const double len = glm::length(normal);
@@ -757,30 +766,46 @@ BuildResult BuildFaceLinkedStructure(
         }
         fc /= static_cast<double>(poly.size());
         normal = len > 0.0 ? normal / len : glm::dvec3(0.0);
-        // Towards the front cell: against that cell's outward normal.
-        if (s.Flags[f] & StoredWindingOutward)
+        // Towards the front cell: against that cell's outward normal. The
+        // stored winding then runs along the normal exactly when it was not
+        // the outward one.
+        const bool outward = (s.Flags[f] & StoredWindingOutward) != 0;
+        if (outward)
         {
           normal = -normal;
         }
-        s.Flags[f] = static_cast<std::uint8_t>(s.Flags[f] & ~StoredWindingOutward);
+        std::uint8_t flags = static_cast<std::uint8_t>(s.Flags[f] & ~StoredWindingOutward);
+        flags |= outward ? 0 : WindingAlongNormal;
         s.Planes[f] = glm::dvec4(normal, glm::dot(normal, fc));
         fs.Boundary += s.BackLink[f] == NoFace ? 1 : 0;
         fs.MaxVertices = std::max(fs.MaxVertices, ve - vb);
         const double diameter = PolygonDiameter(poly.data(), poly.size());
+        double warp = 0.0;
         if (diameter > 0.0)
         {
           for (const auto& p : poly)
           {
-            const double dist = std::abs(glm::dot(normal, p) - s.Planes[f].w);
-            fs.MaxNonPlanarity = std::max(fs.MaxNonPlanarity, dist / diameter);
+            warp = std::max(warp, std::abs(glm::dot(normal, p) - s.Planes[f].w) / diameter);
           }
         }
+        fs.MaxNonPlanarity = std::max(fs.MaxNonPlanarity, warp);
+        // Warped faces are crossed as fans (FaceLinkedConstants.h says why);
+        // a warp that the rounding of the input coordinates explains is none.
+        const double rounding =
+          diameter > 0.0 ? FanRoundingUlps * std::numeric_limits<double>::epsilon() * magnitude / diameter : 0.0;
+        if (warp > std::max(FanNonPlanarity, rounding))
+        {
+          flags |= Fanned;
+          ++fs.Fanned;
+        }
+        s.Flags[f] = flags;
       }
     });
   st.Faces = static_cast<std::int64_t>(numFaces);
   for (const FaceStats& fs : faceStats)
   {
     st.BoundaryFaces += fs.Boundary;
+    st.FannedFaces += fs.Fanned;
     st.MaxVerticesPerFace = std::max(st.MaxVerticesPerFace, fs.MaxVertices);
     st.MaxFaceNonPlanarity = std::max(st.MaxFaceNonPlanarity, fs.MaxNonPlanarity);
   }

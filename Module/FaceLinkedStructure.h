@@ -61,6 +61,14 @@ enum FlagBits : std::uint8_t
   /// face crossing in a non-convex cell). Set on every face of such a cell.
   FrontCellNonConvex = 1u << 2,
   BackCellNonConvex = 1u << 3,
+  /// The face's stored vertex order winds counter-clockwise about its plane
+  /// normal (its Newell normal points into the front cell). Fans and mean
+  /// value coordinates orient their triangles by it.
+  WindingAlongNormal = 1u << 4,
+  /// The face is intersected as a fan of triangles around its vertex
+  /// average: its non-planarity exceeds FanNonPlanarity
+  /// (FaceLinkedConstants.h, where the bit is also named, FlagFanned).
+  Fanned = 1u << 5,
 };
 
 /// One cell's faces: what a CellSource hands the builder.
@@ -137,6 +145,9 @@ struct Statistics
   /// Largest distance of a face vertex from the face's plane, divided by the
   /// face's diameter (0 for planar faces).
   double MaxFaceNonPlanarity = 0.0;
+  /// Faces whose non-planarity exceeds FanNonPlanarity: crossed as fans of
+  /// triangles around their vertex average (FlagBits::Fanned).
+  std::int64_t FannedFaces = 0;
   /// Cells with a vertex more than 2e-6 cell diameters (plus what the face's
   /// own warp explains) behind one of the cell's face planes. The tracer
   /// handles them with polygon tests (see FrontCellNonConvex).
@@ -172,6 +183,10 @@ struct FaceLinkedStructure
   /// so that d stays small for grids far from the world origin; float32
   /// copies of them remain accurate.
   glm::dvec3 Origin{ 0.0 };
+  /// Parts of the mesh overlap without sharing faces (the overlap check of
+  /// FaceLinkedTracer found some): the walk then takes entries inside the
+  /// last run too, so that rays draw the union of the parts.
+  bool PartsOverlap = false;
   std::vector<glm::dvec4> Planes; ///< (n.x, n.y, n.z, d)
   std::vector<FaceId> FrontLink;
   std::vector<FaceId> BackLink;

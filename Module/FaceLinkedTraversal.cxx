@@ -1,7 +1,8 @@
-// FaceLinkedTraversal.cxx: figure 6 of the paper on the CPU, plus the
-// boundary-face BVH that finds every entry of a ray into a non-convex mesh.
+// FaceLinkedTraversal.cxx: the double-precision view of the structure for
+// the walk of FaceLinkedWalk.h, the boundary BVH, and the overlap check.
 #include "FaceLinkedTraversal.h"
 
+#include "BoundaryBVH.h"
 #include "Parallel.h"
 #include "PolygonGeometry.h"
 #include "Watertight.h"
@@ -13,7 +14,6 @@
 #include <climits>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <unordered_map>
 
 namespace facelinked
@@ -35,141 +35,41 @@ const char* TraceStatusString(TraceStatus s)
   return "unknown";
 }
 
-// Bounding volume hierarchy over the boundary faces, in the local frame.
-// Median split on the longest axis of the face centroids; leaves of <= 4.
-class BoundaryBVH
+/// The structure as the walk reads it, in double (FaceLinkedWalk.h lists
+/// what a view provides; FaceLinkedFloatTracer's view is its float twin).
+class FaceLinkedTracer::View
 {
 public:
-  struct Node
+  View(const FaceLinkedTracer& t)
+    : T(t)
+    , S(t.S)
   {
-    glm::dvec3 Lo, Hi;
-    std::uint32_t First, Count; // leaf: range in Faces; inner: Count = 0, First = right child
-  };
-  std::vector<Node> Nodes;
-  std::vector<FaceId> Faces;
-
-  void Build(const std::vector<glm::dvec3>& lo, const std::vector<glm::dvec3>& hi)
-  {
-    Faces.resize(lo.size());
-    std::iota(Faces.begin(), Faces.end(), 0u);
-    Nodes.clear();
-    if (!Faces.empty())
-    {
-      Nodes.reserve(2 * Faces.size());
-      BuildRange(lo, hi, 0, static_cast<std::uint32_t>(Faces.size()));
-    }
   }
-
-  // Calls visit(index into the build arrays) for every face whose box the
-  // ray o + t v, t in R, crosses.
+  double Diagonal() const { return T.Diag; }
+  std::int64_t MaxCrossings() const { return T.MaxSteps; }
+  int MaxLoop() const { return static_cast<int>(T.MaxLoop); }
+  bool PartsOverlap() const { return S.PartsOverlap; }
+  void Next(FaceId& f, Side& s) const { S.Next(f, s); }
+  bool IsBoundary(FaceId f) const { return S.IsBoundary(f); }
+  bool CellIsNonConvex(FaceId f, Side s) const { return S.CellIsNonConvex(f, s); }
+  bool IsFanned(FaceId f) const { return (S.Flags[f] & Fanned) != 0; }
+  bool WindingAlongNormal(FaceId f) const { return (S.Flags[f] & facelinked::WindingAlongNormal) != 0; }
+  glm::dvec4 PlaneTowards(FaceId f, Side s) const { return S.PlaneTowards(f, s); }
+  std::int64_t VertexBegin(FaceId f) const { return S.VertexOffsets[f]; }
+  std::int64_t VertexEnd(FaceId f) const { return S.VertexOffsets[f + 1]; }
+  glm::dvec3 VertexPoint(std::int64_t k) const { return T.LocalPoints[static_cast<std::size_t>(S.VertexIds[k])]; }
+  std::int64_t VertexPointId(std::int64_t k) const { return S.VertexIds[k]; }
+  glm::dvec3 FanCentre(FaceId f) const { return T.FanCentre(f); }
+  std::int64_t Cell(FaceId f, Side s) const { return S.Cell(f, s); }
   template <typename Visit>
-  void Query(const glm::dvec3& o, const glm::dvec3& v, Visit&& visit) const
+  void QueryBoundary(const glm::dvec3& o, const glm::dvec3& v, Visit&& visit) const
   {
-    if (Nodes.empty())
-    {
-      return;
-    }
-    glm::dvec3 inv;
-    for (int k = 0; k < 3; ++k)
-    {
-      inv[k] = v[k] != 0.0 ? 1.0 / v[k] : std::numeric_limits<double>::infinity();
-    }
-    std::uint32_t stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0)
-    {
-      const Node& n = Nodes[stack[--top]];
-      if (!HitsBox(n, o, v, inv))
-      {
-        continue;
-      }
-      if (n.Count > 0)
-      {
-        for (std::uint32_t i = n.First; i < n.First + n.Count; ++i)
-        {
-          visit(Faces[i]);
-        }
-      }
-      else if (top + 2 <= 128)
-      {
-        const std::uint32_t self = static_cast<std::uint32_t>(&n - Nodes.data());
-        stack[top++] = self + 1;
-        stack[top++] = n.First;
-      }
-    }
+    T.BVH->Query(o, v, visit);
   }
 
 private:
-  static bool HitsBox(const Node& n, const glm::dvec3& o, const glm::dvec3& v, const glm::dvec3& inv)
-  {
-    // A whole line (t unbounded): entries behind the origin matter when the
-    // camera is inside the mesh. Boxes are padded so that faces lying in an
-    // axis plane are not lost to rounding.
-    double t0 = -std::numeric_limits<double>::infinity();
-    double t1 = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < 3; ++k)
-    {
-      const double pad = 1e-9 * (n.Hi[k] - n.Lo[k]) + 1e-300;
-      if (v[k] == 0.0)
-      {
-        if (o[k] < n.Lo[k] - pad || o[k] > n.Hi[k] + pad)
-        {
-          return false;
-        }
-        continue;
-      }
-      double a = (n.Lo[k] - pad - o[k]) * inv[k];
-      double b = (n.Hi[k] + pad - o[k]) * inv[k];
-      if (a > b)
-      {
-        std::swap(a, b);
-      }
-      t0 = std::max(t0, a);
-      t1 = std::min(t1, b);
-      if (t0 > t1)
-      {
-        return false;
-      }
-    }
-    return true;
-  }
-
-  std::uint32_t BuildRange(const std::vector<glm::dvec3>& lo, const std::vector<glm::dvec3>& hi,
-    std::uint32_t first, std::uint32_t count)
-  {
-    const std::uint32_t index = static_cast<std::uint32_t>(Nodes.size());
-    Nodes.push_back({});
-    glm::dvec3 bl(std::numeric_limits<double>::max()), bh(-std::numeric_limits<double>::max());
-    glm::dvec3 cl = bl, ch = bh;
-    for (std::uint32_t i = first; i < first + count; ++i)
-    {
-      const FaceId f = Faces[i];
-      bl = glm::min(bl, lo[f]);
-      bh = glm::max(bh, hi[f]);
-      const glm::dvec3 c = 0.5 * (lo[f] + hi[f]);
-      cl = glm::min(cl, c);
-      ch = glm::max(ch, c);
-    }
-    Nodes[index].Lo = bl;
-    Nodes[index].Hi = bh;
-    if (count <= 4)
-    {
-      Nodes[index].First = first;
-      Nodes[index].Count = count;
-      return index;
-    }
-    const glm::dvec3 ext = ch - cl;
-    const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
-    const std::uint32_t mid = first + count / 2;
-    std::nth_element(Faces.begin() + first, Faces.begin() + mid, Faces.begin() + first + count,
-      [&](FaceId a, FaceId b) { return lo[a][axis] + hi[a][axis] < lo[b][axis] + hi[b][axis]; });
-    BuildRange(lo, hi, first, mid - first); // left child is index + 1
-    const std::uint32_t right = BuildRange(lo, hi, mid, first + count - mid);
-    Nodes[index].First = right;
-    Nodes[index].Count = 0;
-    return index;
-  }
+  const FaceLinkedTracer& T;
+  const FaceLinkedStructure& S;
 };
 
 FaceLinkedTracer::FaceLinkedTracer(
@@ -210,11 +110,11 @@ FaceLinkedTracer::FaceLinkedTracer(
   {
     f = boundary[f];
   }
-  // A line crosses each (planar) face at most once, so a walk that crosses
-  // more than twice as many faces as the mesh has is cycling. Counting
-  // crossings, not face visits, keeps a ray that enters one non-convex cell
-  // many times (a comb) within the bound.
-  MaxCrossings = 2 * static_cast<std::int64_t>(s.NumberOfFaces()) + 64;
+  // A line crosses each face at most once or twice (a fan), so a walk that
+  // crosses more than twice as many faces as the mesh has is cycling.
+  // Counting crossings, not face visits, keeps a ray that enters one
+  // non-convex cell many times (a comb) within the bound.
+  MaxSteps = 2 * static_cast<std::int64_t>(s.NumberOfFaces()) + 64;
   // The longest cell loop bounds the inner loop (validated structures
   // always close their loops; this guards against corrupt ones).
   std::unordered_map<std::int64_t, std::int64_t> facesOf;
@@ -226,6 +126,7 @@ FaceLinkedTracer::FaceLinkedTracer(
       MaxLoop = std::max(MaxLoop, ++facesOf[s.BackCell[f]]);
     }
   }
+  TheView = std::make_unique<View>(*this);
 }
 
 FaceLinkedTracer::~FaceLinkedTracer() = default;
@@ -239,6 +140,51 @@ void FaceLinkedTracer::BVHArrays(std::vector<double>& nodes, std::vector<FaceId>
                                 n.Hi.y, n.Hi.z, static_cast<double>(n.Count) });
   }
   faces = BVH->Faces;
+}
+
+void FaceLinkedTracer::FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const
+{
+  for (std::int64_t k = S.VertexOffsets[f]; k < S.VertexOffsets[f + 1]; ++k)
+  {
+    poly.push_back(LocalPoints[S.VertexIds[k]]);
+  }
+}
+
+glm::dvec3 FaceLinkedTracer::FanCentre(FaceId f) const
+{
+  glm::dvec3 c(0.0);
+  const std::int64_t b = S.VertexOffsets[f], e = S.VertexOffsets[f + 1];
+  for (std::int64_t k = b; k < e; ++k)
+  {
+    c += LocalPoints[S.VertexIds[k]];
+  }
+  return c / static_cast<double>(e - b);
+}
+
+double FaceLinkedTracer::FanValue(FaceId f, const glm::dvec3& o, const glm::dvec3& dir, double tFace,
+  const std::vector<double>& values) const
+{
+  const WatertightRay<double> ray(o, dir);
+  const double tol = WalkTolerances<double>::Tie * (Diag + glm::length(o)) / glm::length(dir);
+  const auto up = walk::CrossFan(*TheView, ray, f, 1, tFace - tol, nullptr);
+  const auto down = walk::CrossFan(*TheView, ray, f, -1, tFace - tol, nullptr);
+  const auto& x = !down.Hit || (up.Hit && std::abs(up.T - tFace) <= std::abs(down.T - tFace)) ? up : down;
+  return walk::FanScalar<double>(*TheView, f, x,
+    [&](std::int64_t k) { return values[static_cast<std::size_t>(S.VertexIds[k])]; });
+}
+
+TraceStatus FaceLinkedTracer::Trace(const glm::dvec3& originWorld, const glm::dvec3& v,
+  double tMin, double tMax, std::vector<RaySegment>& out, WalkCounters* counters) const
+{
+  const double vlen = glm::length(v);
+  if (!(vlen > 0.0) || !std::isfinite(vlen) || !std::isfinite(originWorld.x) ||
+    !std::isfinite(originWorld.y) || !std::isfinite(originWorld.z) || std::isnan(tMin) ||
+    std::isnan(tMax))
+  {
+    return TraceStatus::InvalidRay;
+  }
+  walk::Walker<double, View> walker(*TheView, originWorld - S.Origin, v, counters);
+  return walker.Trace(tMin, tMax, out);
 }
 
 int FaceLinkedTracer::BoundaryWinding(const glm::dvec3& p, const glm::dvec3& d) const
@@ -256,19 +202,10 @@ int FaceLinkedTracer::BoundaryWinding(const glm::dvec3& p, const glm::dvec3& d) 
       }
       // The face as a fan around its vertex average, in its stored winding;
       // inward = +1 when that winding's normal points into the mesh.
+      const int inward = (S.Flags[f] & WindingAlongNormal) ? 1 : -1;
+      const WatertightVertex<double> c{ ray.Transform(FanCentre(f)), -1 };
       verts.clear();
-      glm::dvec3 centre(0.0), newell(0.0);
-      const std::int64_t vb = S.VertexOffsets[f], ve = S.VertexOffsets[f + 1];
-      for (std::int64_t k = vb; k < ve; ++k)
-      {
-        centre += LocalPoints[S.VertexIds[k]];
-      }
-      centre /= static_cast<double>(ve - vb);
-      std::vector<glm::dvec3> poly;
-      FacePolygon(f, poly);
-      const int inward = glm::dot(NewellNormal(poly.data(), poly.size()), glm::dvec3(S.Planes[f])) > 0 ? 1 : -1;
-      const WatertightVertex<double> c{ ray.Transform(centre), -1 };
-      for (std::int64_t k = vb; k < ve; ++k)
+      for (std::int64_t k = S.VertexOffsets[f]; k < S.VertexOffsets[f + 1]; ++k)
       {
         verts.push_back({ ray.Transform(LocalPoints[S.VertexIds[k]]), S.VertexIds[k] });
       }
@@ -294,20 +231,19 @@ int FaceLinkedTracer::BoundaryWinding(const glm::dvec3& p, const glm::dvec3& d) 
 
 std::int64_t FaceLinkedTracer::CellAt(const glm::dvec3& p, const glm::dvec3& d, std::int64_t besides) const
 {
-  std::vector<Entry> entries;
-  FindEntries(p, d, entries);
+  std::vector<walk::Entry<double>> entries;
+  walk::FindEntries(*TheView, p, d, entries, nullptr);
   std::vector<RaySegment> segs;
-  for (const Entry& e : entries)
+  for (const walk::Entry<double>& e : entries)
   {
     if (e.T > 0.0)
     {
       break;
     }
     segs.clear();
-    std::int64_t steps = 0;
     double tEnd = e.T;
-    const double tol = 1e-10 * (Diag + glm::length(p)) / glm::length(d);
-    if (Walk(p, d, e.Face, e.T, e.T, 0.0, tol, steps, tEnd, segs) != TraceStatus::Ok || tEnd < 0.0)
+    walk::Walker<double, View> walker(*TheView, p, d, nullptr);
+    if (walker.Walk(e.Face, e.T, e.T, 0.0, tEnd, segs) != TraceStatus::Ok || tEnd < 0.0)
     {
       continue;
     }
@@ -334,24 +270,20 @@ std::vector<CellOverlap> FaceLinkedTracer::FindOverlappingCells(std::int64_t& co
   }
   const std::vector<FaceId>& boundary = BVH->Faces;
   const std::int64_t n = static_cast<std::int64_t>(boundary.size());
+  // Just inside boundary face f, on its cell's side.
+  auto inside = [&](FaceId f)
+  {
+    std::vector<glm::dvec3> poly;
+    FacePolygon(f, poly);
+    return FanCentre(f) + 1e-4 * PolygonDiameter(poly.data(), poly.size()) * glm::dvec3(S.Planes[f]);
+  };
   std::vector<std::uint8_t> covered(boundary.size(), 0);
   ParallelChunks(n, NumberOfChunks(n, 256),
     [&](int, std::int64_t begin, std::int64_t end)
     {
-      std::vector<glm::dvec3> poly;
       for (std::int64_t i = begin; i < end; ++i)
       {
-        const FaceId f = boundary[i];
-        poly.clear();
-        FacePolygon(f, poly);
-        glm::dvec3 centre(0.0);
-        for (const auto& q : poly)
-        {
-          centre += q;
-        }
-        centre /= static_cast<double>(poly.size());
-        // Just inside the face, on its cell's side.
-        const glm::dvec3 p = centre + 1e-4 * PolygonDiameter(poly.data(), poly.size()) * glm::dvec3(S.Planes[f]);
+        const glm::dvec3 p = inside(boundary[i]);
         int agree = 0;
         for (std::size_t k = 0; k < dirs.size() && agree < 2; ++k)
         {
@@ -369,7 +301,6 @@ std::vector<CellOverlap> FaceLinkedTracer::FindOverlappingCells(std::int64_t& co
         covered[i] = agree >= 2;
       }
     });
-  std::vector<CellOverlap> out;
   std::vector<std::int64_t> cells;
   for (std::int64_t i = 0; i < n; ++i)
   {
@@ -381,6 +312,7 @@ std::vector<CellOverlap> FaceLinkedTracer::FindOverlappingCells(std::int64_t& co
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
   count = static_cast<std::int64_t>(cells.size());
+  std::vector<CellOverlap> out;
   for (std::int64_t i = 0; i < n && out.size() < maxReports; ++i)
   {
     const FaceId f = boundary[i];
@@ -389,286 +321,9 @@ std::vector<CellOverlap> FaceLinkedTracer::FindOverlappingCells(std::int64_t& co
     {
       continue;
     }
-    std::vector<glm::dvec3> poly;
-    FacePolygon(f, poly);
-    glm::dvec3 centre(0.0);
-    for (const auto& q : poly)
-    {
-      centre += q;
-    }
-    centre /= static_cast<double>(poly.size());
-    const glm::dvec3 p = centre + 1e-4 * PolygonDiameter(poly.data(), poly.size()) * glm::dvec3(S.Planes[f]);
-    out.push_back({ S.FrontCell[f], f, CellAt(p, dirs[0], S.FrontCell[f]) });
+    out.push_back({ S.FrontCell[f], f, CellAt(inside(f), dirs[0], S.FrontCell[f]) });
   }
   return out;
-}
-
-void FaceLinkedTracer::FacePolygon(FaceId f, std::vector<glm::dvec3>& poly) const
-{
-  for (std::int64_t k = S.VertexOffsets[f]; k < S.VertexOffsets[f + 1]; ++k)
-  {
-    poly.push_back(LocalPoints[S.VertexIds[k]]);
-  }
-}
-
-void FaceLinkedTracer::FindEntries(
-  const glm::dvec3& o, const glm::dvec3& v, std::vector<Entry>& entries) const
-{
-  std::vector<glm::dvec3> poly;
-  BVH->Query(o, v,
-    [&](FaceId f)
-    {
-      // Boundary faces face their only cell, so a ray enters through one
-      // exactly when it runs along the plane normal.
-      const glm::dvec3 n(S.Planes[f]);
-      const double denom = glm::dot(n, v);
-      if (!(denom > 0.0))
-      {
-        return;
-      }
-      const double t = (S.Planes[f].w - glm::dot(n, o)) / denom;
-      poly.clear();
-      FacePolygon(f, poly);
-      const double size = PolygonDiameter(poly.data(), poly.size());
-      if (DistanceOutsidePolygon(o + t * v, poly.data(), poly.size(), n) <= 1e-9 * size)
-      {
-        entries.push_back({ t, f });
-      }
-    });
-  std::sort(entries.begin(), entries.end(),
-    [](const Entry& a, const Entry& b) { return a.T < b.T || (a.T == b.T && a.Face < b.Face); });
-}
-
-TraceStatus FaceLinkedTracer::Trace(const glm::dvec3& originWorld, const glm::dvec3& v,
-  double tMin, double tMax, std::vector<RaySegment>& out) const
-{
-  const double vlen = glm::length(v);
-  if (!(vlen > 0.0) || !std::isfinite(vlen) || !std::isfinite(originWorld.x) ||
-    !std::isfinite(originWorld.y) || !std::isfinite(originWorld.z) || std::isnan(tMin) ||
-    std::isnan(tMax))
-  {
-    return TraceStatus::InvalidRay;
-  }
-  const glm::dvec3 o = originWorld - S.Origin;
-  // Exit distances closer than this (in t units) are ties, decided by the
-  // face polygons. It covers the rounding of planes computed from different
-  // vertices of one geometric plane (hanging nodes), not real distances.
-  const double tol = 1e-10 * (Diag + glm::length(o)) / vlen;
-  std::vector<Entry> entries;
-  FindEntries(o, v, entries);
-  double tEnd = -std::numeric_limits<double>::infinity();
-  std::int64_t steps = 0;
-  for (const Entry& e : entries)
-  {
-    if (e.T > tMax)
-    {
-      break;
-    }
-    if (e.T < tEnd - tol)
-    {
-      continue; // an entry the last walk already covered (edge or vertex hit)
-    }
-    double runEnd = e.T;
-    const TraceStatus st = Walk(o, v, e.Face, e.T, tMin, tMax, tol, steps, runEnd, out);
-    if (st != TraceStatus::Ok)
-    {
-      return st;
-    }
-    tEnd = std::max(tEnd, runEnd);
-    if (tEnd >= tMax)
-    {
-      break;
-    }
-  }
-  return TraceStatus::Ok;
-}
-
-const FaceLinkedTracer::Candidate* FaceLinkedTracer::ConvexExit(const glm::dvec3& o,
-  const glm::dvec3& v, double t, double minT, double tol, const std::vector<Candidate>& candidates,
-  std::vector<glm::dvec3>& poly) const
-{
-  // Figure 6: the nearest plane. Near-ties are decided by the polygons.
-  const Candidate* exit = nullptr;
-  int tied = 0;
-  for (const Candidate& c : candidates)
-  {
-    if (c.T <= minT + tol)
-    {
-      ++tied;
-      exit = exit == nullptr || c.T < exit->T ? &c : exit;
-    }
-  }
-  if (tied < 2)
-  {
-    return exit;
-  }
-  const glm::dvec3 x = o + std::max(t, minT) * v;
-  const double inside = 1e-12 * Diag;
-  double bestKey = std::numeric_limits<double>::infinity();
-  const Candidate* best = nullptr;
-  for (const Candidate& c : candidates)
-  {
-    if (c.T > minT + tol)
-    {
-      continue;
-    }
-    poly.clear();
-    FacePolygon(c.Face, poly);
-    const double outside =
-      DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face]));
-    // Prefer the polygon that holds x (coplanar faces at a hanging node).
-    // Among faces that all hold it (x on a shared edge), prefer an interior
-    // face: wrongly stepping into a neighbour costs a zero-length segment,
-    // wrongly leaving the mesh loses the rest of the ray. Then the nearest
-    // plane, as figure 6 would choose.
-    const double key = (outside <= inside ? 0.0 : outside) + (S.IsBoundary(c.Face) ? inside : 0.0);
-    if (best == nullptr || key < bestKey || (key == bestKey && c.T < best->T))
-    {
-      best = &c;
-      bestKey = key;
-    }
-  }
-  return best;
-}
-
-const FaceLinkedTracer::Candidate* FaceLinkedTracer::NonConvexExit(const glm::dvec3& o,
-  const glm::dvec3& v, double t, double tol, const std::vector<Candidate>& candidates,
-  std::vector<glm::dvec3>& poly) const
-{
-  // A plane crossing is a face crossing only in a convex cell. Here the exit
-  // is the nearest crossing ahead whose polygon holds the hit point.
-  const double vlen = glm::length(v);
-  const Candidate* best = nullptr;
-  const Candidate* closest = nullptr; // smallest relative miss of its polygon
-  double closestMiss = std::numeric_limits<double>::infinity();
-  const Candidate* nearest = nullptr;
-  for (const Candidate& c : candidates)
-  {
-    nearest = nearest == nullptr || c.T < nearest->T ? &c : nearest;
-    poly.clear();
-    FacePolygon(c.Face, poly);
-    const double size = PolygonDiameter(poly.data(), poly.size());
-    // Warped faces make neighbouring planes disagree by a fraction of a
-    // face: a crossing slightly behind the ray's position still counts.
-    if (c.T < t - tol - 0.05 * size / vlen)
-    {
-      continue;
-    }
-    const glm::dvec3 x = o + std::max(t, c.T) * v;
-    const double miss =
-      DistanceOutsidePolygon(x, poly.data(), poly.size(), glm::dvec3(S.Planes[c.Face])) / size;
-    if (miss <= 1e-9 && c.T >= t - tol && (best == nullptr || c.T < best->T))
-    {
-      best = &c;
-    }
-    if (miss < closestMiss || (miss == closestMiss && c.T < closest->T))
-    {
-      closest = &c;
-      closestMiss = miss;
-    }
-  }
-  // No polygon holds its hit point ahead (rays along faces, warped faces,
-  // corners): the face the ray comes closest to crossing.
-  return best ? best : (closest ? closest : nearest);
-}
-
-TraceStatus FaceLinkedTracer::Walk(const glm::dvec3& o, const glm::dvec3& v, FaceId startFace,
-  double tStart, double tMin, double tMax, double tol, std::int64_t& steps, double& tEnd,
-  std::vector<RaySegment>& out) const
-{
-  std::vector<Candidate> candidates;
-  std::vector<glm::dvec3> poly;
-  std::vector<FaceId> zeroSteps; // faces crossed since t last advanced
-
-  FaceId entryFace = startFace;
-  Side entrySide = Side::Front; // side of entryFace the current cell is on
-  double t = tStart;
-  for (;;)
-  {
-    // Lines 7-23 of figure 6: visit the faces of the current cell.
-    candidates.clear();
-    double minT = std::numeric_limits<double>::infinity();
-    FaceId currentFace = entryFace;
-    Side currentFlag = entrySide;
-    if (++steps > MaxCrossings)
-    {
-      return TraceStatus::StepBound;
-    }
-    for (std::int64_t visits = 0;;)
-    {
-      S.Next(currentFace, currentFlag);
-      if (++visits > MaxLoop)
-      {
-        return TraceStatus::StepBound;
-      }
-      if (currentFace == entryFace)
-      {
-        break;
-      }
-      const glm::dvec4 pl = S.PlaneTowards(currentFace, currentFlag);
-      const glm::dvec3 n(pl);
-      const double denom = glm::dot(n, v);
-      if (denom < 0.0)
-      {
-        const double s = (pl.w - glm::dot(n, o)) / denom;
-        candidates.push_back({ currentFace, currentFlag, s, denom });
-        minT = std::min(minT, s);
-      }
-    }
-    if (candidates.empty())
-    {
-      return TraceStatus::NoExitFace;
-    }
-    // Lines 24-34: the exit face.
-    const Candidate* exit = S.CellIsNonConvex(entryFace, entrySide)
-      ? NonConvexExit(o, v, t, tol, candidates, poly)
-      : ConvexExit(o, v, t, minT, tol, candidates, poly);
-    // Zero-length steps can cycle where warped faces make neighbouring
-    // cells overlap or leave slivers of space (no convex cell holds the
-    // point): never cross a face twice at the same t; take the nearest
-    // other face instead.
-    if (std::find(zeroSteps.begin(), zeroSteps.end(), exit->Face) != zeroSteps.end())
-    {
-      const Candidate* other = nullptr;
-      for (const Candidate& c : candidates)
-      {
-        if (std::find(zeroSteps.begin(), zeroSteps.end(), c.Face) == zeroSteps.end() &&
-          (other == nullptr || std::max(c.T, t) < std::max(other->T, t)))
-        {
-          other = &c;
-        }
-      }
-      if (other == nullptr)
-      {
-        return TraceStatus::NoExitFace;
-      }
-      exit = other;
-    }
-    const double tExit = std::max(t, exit->T);
-    if (tExit > t + tol)
-    {
-      zeroSteps.clear();
-    }
-    else
-    {
-      zeroSteps.push_back(exit->Face);
-    }
-    const std::int64_t cell = S.Cell(entryFace, entrySide);
-    const double a = std::max(t, tMin), b = std::min(tExit, tMax);
-    if (b > a)
-    {
-      out.push_back({ cell, a, b, entryFace, exit->Face, t, tExit });
-    }
-    t = tExit;
-    tEnd = tExit;
-    if (S.IsBoundary(exit->Face) || tExit >= tMax)
-    {
-      return TraceStatus::Ok;
-    }
-    // Continue in the cell on the other side of the exit face.
-    entryFace = exit->Face;
-    entrySide = Opposite(exit->FaceSide);
-  }
 }
 
 } // namespace facelinked

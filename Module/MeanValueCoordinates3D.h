@@ -4,11 +4,13 @@
 // al. use inside the cells. Mirrored in GLSL (CellMeanValue in
 // Rendering/shaders/vtkFaceLinkedVolumeMapperFS.glsl).
 //
-// The cell's faces are fan-triangulated from their first stored vertex, and
-// the two cells of a face use the same triangles, so the interpolant is
-// continuous across faces (on a face it is linear on each fan triangle; it
-// is not the polygon mean value interpolation the segment-linear mode uses
-// on faces). Ju et al.'s coordinates reproduce linear functions exactly and
+// The cell's faces are fan-triangulated: a planar face from its first
+// stored vertex, a fanned (warped) face around its vertex average, the
+// geometry the walk crosses it by (FlagBits::Fanned), the centre taking the
+// mean of the face's values. The two cells of a face use the same
+// triangles, so the interpolant is continuous across faces (on a face it is
+// linear on each fan triangle; it is not the polygon mean value
+// interpolation the segment-linear mode uses on planar faces). Ju et al.'s coordinates reproduce linear functions exactly and
 // are positive inside convex cells; inside non-convex cells they stay smooth
 // but may be negative.
 #ifndef MeanValueCoordinates3D_h
@@ -93,12 +95,37 @@ void GatherCellTriangles(const FaceLinkedStructure& s, FaceId face, Side side, P
     }
     const glm::dvec3 inward = glm::dvec3(s.PlaneTowards(f, sd));
     const bool reverse = glm::dot(NewellNormal(poly.data(), poly.size()), inward) > 0.0;
-    for (std::size_t k = 1; k + 1 < local.size(); ++k)
+    if (s.Flags[f] & Fanned)
     {
-      const int a = local[0], p = local[k], q = local[k + 1];
-      out.Triangles.push_back(a);
-      out.Triangles.push_back(reverse ? q : p);
-      out.Triangles.push_back(reverse ? p : q);
+      // Its fan around its vertex average: one centre point of its own.
+      glm::dvec3 centre(0.0);
+      double mean = 0.0;
+      for (int idx : local)
+      {
+        centre += out.Points[static_cast<std::size_t>(idx)];
+        mean += out.Values[static_cast<std::size_t>(idx)];
+      }
+      const int c = static_cast<int>(out.Ids.size());
+      out.Ids.push_back(-2 - static_cast<std::int64_t>(f)); // no point id: a face's centre
+      out.Points.push_back(centre / static_cast<double>(local.size()));
+      out.Values.push_back(mean / static_cast<double>(local.size()));
+      for (std::size_t k = 0; k < local.size(); ++k)
+      {
+        const int p = local[k], q = local[(k + 1) % local.size()];
+        out.Triangles.push_back(c);
+        out.Triangles.push_back(reverse ? q : p);
+        out.Triangles.push_back(reverse ? p : q);
+      }
+    }
+    else
+    {
+      for (std::size_t k = 1; k + 1 < local.size(); ++k)
+      {
+        const int a = local[0], p = local[k], q = local[k + 1];
+        out.Triangles.push_back(a);
+        out.Triangles.push_back(reverse ? q : p);
+        out.Triangles.push_back(reverse ? p : q);
+      }
     }
     s.Next(f, sd);
     if (f == face || f == NoFace)

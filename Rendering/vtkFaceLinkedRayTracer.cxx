@@ -1,5 +1,8 @@
 #include "vtkFaceLinkedRayTracer.h"
 
+#include "FaceLinkedConstants.h"
+#include "FaceLinkedFloatTracer.h"
+#include "FaceLinkedGPULayout.h"
 #include "FaceLinkedTraversal.h"
 #include "vtkFaceLinkedStructureArrays.h"
 
@@ -9,6 +12,7 @@
 #include "vtkSmartPointer.h"
 #include "vtkUnstructuredGrid.h"
 
+#include <algorithm>
 #include <limits>
 
 vtkStandardNewMacro(vtkFaceLinkedRayTracer);
@@ -23,6 +27,9 @@ struct vtkFaceLinkedRayTracer::vtkInternals
   facelinked::FaceLinkedStructure Structure;
   std::vector<double> Points;
   std::unique_ptr<facelinked::FaceLinkedTracer> Tracer;
+  // Float precision: the GPU records and the walk's twin over them.
+  facelinked::GPUStructure Packed;
+  std::unique_ptr<facelinked::FaceLinkedFloatTracer> FloatTracer;
   std::vector<facelinked::RaySegment> Segments;
 };
 
@@ -62,6 +69,7 @@ bool vtkFaceLinkedRayTracer::Prepare()
   {
     return true;
   }
+  in.FloatTracer.reset();
   in.Tracer.reset();
   std::string why, warnings;
   if (!vtkFaceLinkedStructureArrays::Obtain(
@@ -102,9 +110,26 @@ int vtkFaceLinkedRayTracer::TraceRay(
   }
   vtkInternals& in = *this->Internals;
   in.Segments.clear();
-  const facelinked::TraceStatus st = in.Tracer->Trace(glm::dvec3(origin[0], origin[1], origin[2]),
-    glm::dvec3(direction[0], direction[1], direction[2]), 0.0,
-    std::numeric_limits<double>::infinity(), in.Segments);
+  const glm::dvec3 o(origin[0], origin[1], origin[2]), v(direction[0], direction[1], direction[2]);
+  facelinked::TraceStatus st;
+  if (this->Precision == 1)
+  {
+    if (!in.FloatTracer)
+    {
+      if (!facelinked::PackForGPU(*in.Tracer, true, in.Packed))
+      {
+        this->LastError = "the boundary has more faces than the GPU BVH can address (2^24)";
+        return -1;
+      }
+      in.FloatTracer = std::make_unique<facelinked::FaceLinkedFloatTracer>(*in.Tracer, in.Packed,
+        std::min<std::int64_t>(in.Tracer->MaxCrossings(), facelinked::DefaultMaximumCrossings));
+    }
+    st = in.FloatTracer->Trace(o, v, 0.0, std::numeric_limits<double>::infinity(), in.Segments);
+  }
+  else
+  {
+    st = in.Tracer->Trace(o, v, 0.0, std::numeric_limits<double>::infinity(), in.Segments);
+  }
   if (st != facelinked::TraceStatus::Ok)
   {
     this->LastError = facelinked::TraceStatusString(st);

@@ -54,6 +54,20 @@ public:
    */
   int TraceRay(const double origin[3], const double direction[3], vtkIdList* cells, vtkDoubleArray* t);
 
+  ///@{
+  /**
+   * The precision of the walk. Double (default): the reference, in double
+   * over the structure itself. Float: the GPU walk's twin, in float over
+   * the records the GPU mapper uploads (point-scalar packing), with the
+   * shader's tolerances and crossing bound (FaceLinkedFloatTracer.h); it
+   * shows ray by ray what the GPU's geometry does.
+   */
+  vtkSetClampMacro(Precision, int, 0, 1);
+  vtkGetMacro(Precision, int);
+  void SetPrecisionToDouble() { this->SetPrecision(0); }
+  void SetPrecisionToFloat() { this->SetPrecision(1); }
+  ///@}
+
   /**
    * Why the last TraceRay returned -1 (empty after a success).
    */
@@ -90,6 +104,7 @@ private:
   std::unique_ptr<vtkInternals> Internals;
   std::string LastError;
   bool UsedAttachedStructure = false;
+  int Precision = 0;
 };
 
 #endif

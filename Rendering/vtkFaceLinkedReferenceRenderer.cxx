@@ -292,9 +292,16 @@ bool vtkFaceLinkedReferenceRenderer::Render(
     std::vector<facelinked::RaySegment> segments;
     std::vector<glm::dvec3> poly;
     std::vector<double> w;
-    // Point scalar at x on face f (local frame), by mean value coordinates.
-    auto faceValue = [&](facelinked::FaceId f, const glm::dvec3& x)
+    // Point scalar where the ray o + t dir crosses face f at tFace (local
+    // frame): on a fanned face barycentric on the crossed fan triangle, the
+    // walk's geometry; on a planar face by polygon mean value coordinates.
+    auto faceValue = [&](facelinked::FaceId f, const glm::dvec3& o, const glm::dvec3& dir, double tFace)
     {
+      if (S.Flags[f] & facelinked::Fanned)
+      {
+        return tracer.FanValue(f, o, dir, tFace, values);
+      }
+      const glm::dvec3 x = o + tFace * dir;
       poly.clear();
       tracer.FacePolygon(f, poly);
       w.resize(poly.size());
@@ -427,8 +434,8 @@ bool vtkFaceLinkedReferenceRenderer::Render(
             {
               // Values where the ray crosses the faces, then linear along
               // the segment to its (possibly clipped) ends.
-              const double fa = faceValue(seg.EntryFace, o + seg.TEntryFace * dir);
-              const double fb = faceValue(seg.ExitFace, o + seg.TExitFace * dir);
+              const double fa = faceValue(seg.EntryFace, o, dir, seg.TEntryFace);
+              const double fb = faceValue(seg.ExitFace, o, dir, seg.TExitFace);
               const double span = seg.TExitFace - seg.TEntryFace;
               auto at = [&](double tt)
               { return span > 0.0 ? fa + (fb - fa) * (tt - seg.TEntryFace) / span : fa; };
@@ -448,9 +455,9 @@ bool vtkFaceLinkedReferenceRenderer::Render(
               comp.AddSegment(tf, s0, s1, segLength, unitDistance, stepFor(segLength));
             }
           }
-          if (comp.Alpha > 1.0 - 1e-6)
+          if (comp.Alpha >= facelinked::TerminationAlpha)
           {
-            break;
+            break; // as the GPU stops
           }
         }
         px[0] = static_cast<float>(comp.Color.r);

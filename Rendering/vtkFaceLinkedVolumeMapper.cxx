@@ -8,7 +8,13 @@
 #include "vtkFaceLinkedRenderChecks.h"
 #include "vtkFaceLinkedStructureArrays.h"
 #include "vtkFaceLinkedTransferFunction.h"
+#include "vtkFaceLinkedEntriesFS.h"
+#include "vtkFaceLinkedMeanValueFS.h"
+#include "vtkFaceLinkedOpticsFS.h"
+#include "vtkFaceLinkedPolygonFS.h"
+#include "vtkFaceLinkedStructureFS.h"
 #include "vtkFaceLinkedVolumeMapperFS.h"
+#include "vtkFaceLinkedWalkFS.h"
 
 #include "vtkCamera.h"
 #include "vtkCellData.h"
@@ -47,6 +53,37 @@
 #include <vector>
 
 vtkStandardNewMacro(vtkFaceLinkedVolumeMapper);
+
+namespace
+{
+
+// The fragment shader, its pieces substituted for its tags (the top of
+// vtkFaceLinkedVolumeMapperFS.glsl lists them) and the constants of
+// FaceLinkedConstants.h given as #defines.
+const std::string& FragmentShader()
+{
+  static const std::string source = []()
+  {
+    std::string fs = vtkFaceLinkedVolumeMapperFS;
+    const std::pair<const char*, const char*> pieces[] = {
+      { "//VTK::FaceLinked::Structure\n", vtkFaceLinkedStructureFS },
+      { "//VTK::FaceLinked::Polygon\n", vtkFaceLinkedPolygonFS },
+      { "//VTK::FaceLinked::Entries\n", vtkFaceLinkedEntriesFS },
+      { "//VTK::FaceLinked::Optics\n", vtkFaceLinkedOpticsFS },
+      { "//VTK::FaceLinked::MeanValue\n", vtkFaceLinkedMeanValueFS },
+      { "//VTK::FaceLinked::Walk\n", vtkFaceLinkedWalkFS },
+    };
+    vtkShaderProgram::Substitute(fs, "//VTK::FaceLinked::Constants\n", facelinked::ShaderDefines());
+    for (const auto& piece : pieces)
+    {
+      vtkShaderProgram::Substitute(fs, piece.first, piece.second);
+    }
+    return fs;
+  }();
+  return source;
+}
+
+} // namespace
 
 namespace
 {
@@ -605,7 +642,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   const double unitDistance = vol->GetProperty()->GetScalarOpacityUnitDistance(0);
   const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
   vtkShaderProgram* program =
-    rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), vtkFaceLinkedVolumeMapperFS, "");
+    rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), FragmentShader().c_str(), "");
   if (!program)
   {
     error = "the face-linked ray-casting shader does not compile or link (see the error above)";
@@ -775,14 +812,18 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
                                     << " times, as on the CPU");
   }
   this->WarnedSample = sampling ? sample : 0.0;
-  program->SetUniformi("uMaxLoop", static_cast<int>(this->Packed.MaxFacesPerCell) + 1);
+  // The walk's bounds and mode, as its CPU twin has them (FaceLinkedWalk.h).
+  program->SetUniformi("uMaxLoop", static_cast<int>(this->Packed.MaxFacesPerCell));
+  program->SetUniformi("uPartsOverlap", this->Structure.PartsOverlap ? 1 : 0);
   // Mesa's llvmpipe ends a shader invocation's loops after 65535 iterations
-  // in all (see the shader): stay below that, with a margin for pixels of
-  // one SIMD group that take different paths. Other drivers: no budget.
+  // in all (see the shader): a ray gives up at 40000 of its own, and the
+  // shader's probe (uProbeLoops) catches a group of pixels whose paths
+  // differ so much that the group ran out first. Other drivers: no budget.
   const char* glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool llvmpipe = glRenderer && std::strstr(glRenderer, "llvmpipe");
   self->LoopBudget = llvmpipe ? 40000 : 0;
   program->SetUniformi("uLoopBudget", llvmpipe ? self->LoopBudget : VTK_INT_MAX);
+  program->SetUniformi("uProbeLoops", 2);
   program->SetUniformi("uMaxCrossings",
     static_cast<int>(std::min<std::size_t>(2 * this->Structure.NumberOfFaces() + 64,
       static_cast<std::size_t>(self->MaximumNumberOfCrossings))));
@@ -959,30 +1000,37 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   in.RayPass(rw, program);
 
-  // 6. The rays the shader gave up on.
+  // 6. The rays the shader gave up on: (255, 0, 255) where the walk failed,
+  // (255, 1, 255) where the ray ran out of llvmpipe's loop budget.
   this->NumberOfIncompleteRays = 0;
+  this->NumberOfRaysOverLoopBudget = 0;
   if (this->CountIncompleteRays && vp.HasDepth)
   {
     // Only pixels this pass turned magenta count: another volume's given-up
     // rays may be magenta already.
     std::vector<unsigned char> after;
     in.ReadColor(rw, vp, after);
+    const auto magenta = [](const unsigned char* p) { return p[0] == 255 && p[1] <= 1 && p[2] == 255; };
     for (std::size_t i = 0; i < after.size(); i += 4)
     {
-      const bool now = after[i] == 255 && after[i + 1] == 0 && after[i + 2] == 255;
-      const bool was = before[i] == 255 && before[i + 1] == 0 && before[i + 2] == 255;
-      this->NumberOfIncompleteRays += now && !was ? 1 : 0;
+      if (magenta(&after[i]) && !magenta(&before[i]))
+      {
+        ++this->NumberOfIncompleteRays;
+        this->NumberOfRaysOverLoopBudget += after[i + 1] == 1 ? 1 : 0;
+      }
     }
-    if (this->NumberOfIncompleteRays > 0)
+    const int walkFailures = this->NumberOfIncompleteRays - this->NumberOfRaysOverLoopBudget;
+    if (walkFailures > 0)
     {
-      const char* glName = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-      const bool cpuDriver = glName && std::strstr(glName, "llvmpipe");
-      vtkWarningMacro(<< this->NumberOfIncompleteRays
-                      << " rays could not be completed; their pixels are magenta."
-                      << (cpuDriver ? " Under llvmpipe a ray may also run out of the driver's "
-                                      "loop budget: a larger SampleDistance or SegmentLinear "
-                                      "interpolation needs fewer iterations."
-                                    : ""));
+      vtkWarningMacro(<< walkFailures << " rays could not be completed by the walk; their pixels "
+                                         "are magenta.");
+    }
+    if (this->NumberOfRaysOverLoopBudget > 0)
+    {
+      vtkWarningMacro(<< this->NumberOfRaysOverLoopBudget
+                      << " rays ran out of llvmpipe's loop budget (" << this->LoopBudget
+                      << " iterations); their pixels are magenta. A larger SampleDistance or "
+                         "SegmentLinear interpolation needs fewer iterations.");
     }
   }
 }

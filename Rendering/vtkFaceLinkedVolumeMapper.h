@@ -42,9 +42,10 @@
  * counted (GetNumberOfIncompleteRays), never silently black.
  *
  * @warning Under Mesa's llvmpipe (the CPU OpenGL of CI machines) a shader
- * invocation's loops end after 65535 iterations in all; the mapper keeps
- * each ray below that and gives up (magenta, counted) a ray that would
- * need more, which long MeanValue rays can at small SampleDistance.
+ * invocation's loops end after 65535 iterations in all, counted per group
+ * of pixels shaded together; the mapper gives up (magenta, counted in
+ * GetNumberOfRaysOverLoopBudget) a ray that needs more than 40000 or whose
+ * group ran out, which long MeanValue rays can at small SampleDistance.
  *
  * @warning Needs OpenGL 3.2 with texture buffers; errors (no OpenGL render
  * window, a grid larger than GL_MAX_TEXTURE_BUFFER_SIZE, a shader that does
@@ -161,11 +162,14 @@ public:
    * Count the pixels whose ray the shader could not complete (they are drawn
    * magenta, (1, 0, 1)) after each render, by reading the viewport back
    * (default on; costs one glReadPixels). A warning reports them.
+   * NumberOfRaysOverLoopBudget are those of them that ran out of llvmpipe's
+   * loop budget (see LoopBudget) rather than failing in the walk.
    */
   vtkSetMacro(CountIncompleteRays, bool);
   vtkGetMacro(CountIncompleteRays, bool);
   vtkBooleanMacro(CountIncompleteRays, bool);
   vtkGetMacro(NumberOfIncompleteRays, vtkIdType);
+  vtkGetMacro(NumberOfRaysOverLoopBudget, vtkIdType);
   ///@}
 
   /**
@@ -212,7 +216,7 @@ protected:
   int IntegrationMode = 0;
   bool SkipTransparentCells = true;
   int TransferFunctionSize = 1024;
-  int MaximumNumberOfCrossings = 16384;
+  int MaximumNumberOfCrossings = 16384; // FaceLinkedConstants.h: DefaultMaximumCrossings
   int MaximumTextureBufferTexels = 0;
   vtkIdType GPUMemoryBytes = 0;
   int NumberOfPreIntegrationNodes = 0;
@@ -220,6 +224,7 @@ protected:
   int NumberOfGeometryUploads = 0;
   bool CountIncompleteRays = true;
   vtkIdType NumberOfIncompleteRays = 0;
+  vtkIdType NumberOfRaysOverLoopBudget = 0;
   std::string LastError;
 
 private:

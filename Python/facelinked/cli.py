@@ -45,6 +45,7 @@ def statistics(f):
         "degenerate_faces": f.GetNumberOfDegenerateFaces(),
         "overlapping_faces": f.GetNumberOfOverlappingFaces(),
         "overlapping_cells": f.GetNumberOfOverlappingCells(),
+        "fanned_faces": f.GetNumberOfFannedFaces(),
         "bytes_per_face": round(f.GetBytesPerFace(), 3),
         "build_seconds": round(f.GetBuildTime(), 4),
         "error": f.GetLastError(),

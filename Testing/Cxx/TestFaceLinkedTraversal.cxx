@@ -3,6 +3,8 @@
 // lattice edges and through lattice vertices, rays starting inside, and the
 // same block far from the origin and at tiny and huge scales.
 #include "CoreTestMeshes.h"
+#include "FaceLinkedFloatTracer.h"
+#include "FaceLinkedGPULayout.h"
 #include "FaceLinkedTraversal.h"
 
 #include <glm/geometric.hpp>
@@ -257,6 +259,74 @@ int RunConcaveCells()
   return 0;
 }
 
+// The GPU's compact layout for cell scalars keeps the polygons of only the
+// faces the walk's rules read (FaceLinkedGPULayout.cxx): the float walk
+// over it must be the walk over all polygons, segment for segment, on a
+// block whose warped faces are fanned (and, without this test, a missing
+// polygon showed only as given-up rays on the GPU in CellConstant mode).
+int RunCompactLayout()
+{
+  HexBlock block(6, 5, 4);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  // Warped in the half x < 3 only: the other half keeps planar cells whose
+  // interior faces go without their polygons.
+  for (std::size_t i = 0; i < block.Points.size(); i += 3)
+  {
+    if (block.Points[i] > 2.0)
+    {
+      continue;
+    }
+    for (int k = 0; k < 3; ++k)
+    {
+      const double x = block.Points[i + k], n = k == 0 ? 6 : k == 1 ? 5 : 4;
+      if (x > 0.0 && x < n)
+      {
+        block.Points[i + k] += 0.2 * u(rng); // interior coordinates only: the box stays
+      }
+    }
+  }
+  FaceLinkedStructure s;
+  CHECK(BuildFaceLinkedStructure(block.Cells, s).Ok);
+  FaceLinkedTracer tracer(s, block.Points.data(), block.Cells.NumberOfPoints);
+  GPUStructure all, compact;
+  CHECK(PackForGPU(tracer, true, all));
+  CHECK(PackForGPU(tracer, false, compact));
+  std::int64_t fanned = 0, without = 0;
+  for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
+  {
+    fanned += (s.Flags[f] & Fanned) ? 1 : 0;
+    without += compact.Topology[f + 1].FirstVertex == compact.Topology[f].FirstVertex ? 1 : 0;
+  }
+  const FaceLinkedFloatTracer a(tracer, all, 1 << 14), b(tracer, compact, 1 << 14);
+  int rays = 0, differ = 0, failed = 0;
+  for (int i = 0; i < 3000; ++i)
+  {
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+    const glm::dvec3 target = glm::dvec3(3, 2.5, 2) + 3.5 * glm::dvec3(u(rng), u(rng), u(rng));
+    const glm::dvec3 o = target - 20.0 * dir;
+    std::vector<RaySegment> sa, sb;
+    const TraceStatus ta = a.Trace(o, dir, 0.0, 1e30, sa);
+    const TraceStatus tb = b.Trace(o, dir, 0.0, 1e30, sb);
+    ++rays;
+    failed += ta != TraceStatus::Ok ? 1 : 0;
+    bool same = ta == tb && sa.size() == sb.size();
+    for (std::size_t k = 0; same && k < sa.size(); ++k)
+    {
+      same = sa[k].Cell == sb[k].Cell && sa[k].TEnter == sb[k].TEnter && sa[k].TExit == sb[k].TExit;
+    }
+    differ += same ? 0 : 1;
+  }
+  std::cout << "compact GPU layout: " << fanned << " fanned faces, " << without
+            << " faces without their polygon; " << rays << " float rays, " << failed
+            << " failed, " << differ << " differ from the full layout\n";
+  CHECK(fanned > 0);
+  CHECK(without > 0);
+  CHECK(failed == 0);
+  CHECK(differ == 0);
+  return 0;
+}
+
 } // namespace
 
 int main()
@@ -267,5 +337,6 @@ int main()
   failures += RunBlock(1e-6, glm::dvec3(0.0), 3, "block scaled by 1e-6");
   failures += RunBlock(1e6, glm::dvec3(0.0), 4, "block scaled by 1e6");
   failures += RunConcaveCells();
+  failures += RunCompactLayout();
   return failures ? 1 : 0;
 }

@@ -41,7 +41,7 @@ grid = FaceLinkedGrid(Input=reader)
 grid.UpdatePipeline()
 stats = grid.GetFieldDataInformation().GetArray("FaceLinked.Statistics")
 assert stats is not None, "no FaceLinked.Statistics on the filter's output"
-assert stats.GetNumberOfComponents() == 17
+assert stats.GetNumberOfComponents() == 18
 # Component 0 is the number of cells; with several ranks, each rank's own.
 # A serial .vtu is read whole by the first rank, so the largest piece is the
 # whole flange (16,785 cells, every one of them usable).

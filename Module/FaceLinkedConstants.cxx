@@ -1,0 +1,54 @@
+// FaceLinkedConstants.cxx: the shaders' #defines of FaceLinkedConstants.h.
+#include "FaceLinkedConstants.h"
+
+#include <iomanip>
+#include <sstream>
+
+namespace facelinked
+{
+
+namespace
+{
+
+// A GLSL float literal of v (always with a '.' or an exponent).
+std::string FloatLiteral(double v)
+{
+  std::ostringstream s;
+  s << std::setprecision(9) << v;
+  std::string text = s.str();
+  if (text.find_first_of(".e") == std::string::npos)
+  {
+    text += ".0";
+  }
+  return text;
+}
+
+} // namespace
+
+std::string ShaderDefines()
+{
+  using Tol = WalkTolerances<float>;
+  std::ostringstream s;
+  auto f = [&s](const char* name, double v) { s << "#define FL_" << name << " " << FloatLiteral(v) << "\n"; };
+  auto i = [&s](const char* name, long v) { s << "#define FL_" << name << " " << v << "\n"; };
+  auto u = [&s](const char* name, unsigned long v) { s << "#define FL_" << name << " " << v << "u\n"; };
+  f("FAN_NON_PLANARITY", FanNonPlanarity);
+  f("TIE", Tol::Tie);
+  f("POLYGON_MISS", Tol::PolygonMiss);
+  f("NON_CONVEX_BEHIND", Tol::NonConvexBehind);
+  f("BOX_PAD", Tol::BoxPad);
+  f("TERMINATION_ALPHA", TerminationAlpha);
+  i("MAX_SAMPLES_PER_SEGMENT", MaxSamplesPerSegment);
+  i("ZERO_STEP_MEMORY", ZeroStepMemory);
+  i("ZERO_STEP_NUDGE_AFTER", ZeroStepNudgeAfter);
+  i("ZERO_STEP_NUDGE", ZeroStepNudge);
+  u("FLAG_PHI_IS_FRONT", FlagPhiIsFront);
+  u("FLAG_BETA_IS_FRONT", FlagBetaIsFront);
+  u("FLAG_FRONT_CELL_NON_CONVEX", FlagFrontCellNonConvex);
+  u("FLAG_BACK_CELL_NON_CONVEX", FlagBackCellNonConvex);
+  u("FLAG_WINDING_ALONG_NORMAL", FlagWindingAlongNormal);
+  u("FLAG_FANNED", FlagFanned);
+  return s.str();
+}
+
+} // namespace facelinked

@@ -1,0 +1,120 @@
+//VTK::FaceLinked::Entries::Dec
+// vtkFaceLinkedEntriesFS.glsl: the ray's entries into the mesh, from a BVH
+// over the boundary faces (walk::FindEntries in Module/FaceLinkedWalk.h
+// finds them all and sorts them; here they are enumerated in the same
+// (t, face) order, one at a time). Part of vtkFaceLinkedVolumeMapperFS.glsl.
+
+uniform samplerBuffer uBVHNodes;
+uniform usamplerBuffer uBVHFaces;
+
+// The first crossing of fanned boundary face f with orientation
+// `direction` that comes after (prevT, prevFace) in (t, face) order, at or
+// after tMin (Infinity if none): every triangle of the fan counts, as
+// walk::FanCrossings lists them (a folded fan is entered twice).
+float FanEntryAfter(uint f, int direction, float tMin, float prevT, uint prevFace)
+{
+  float best = Infinity;
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 c = WatertightTransform(FanCentre(f));
+  vec3 p = WatertightTransform(VertexPoint(b));
+  int ip = int(VertexPointId(b));
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    uint k1 = k + 1u < e ? k + 1u : b;
+    vec3 q = WatertightTransform(VertexPoint(k1));
+    int iq = int(VertexPointId(k1));
+    float u = EdgeFunction(p, ip, q, iq);
+    float v = EdgeFunction(q, iq, c, -1);
+    float w = EdgeFunction(c, -1, p, ip);
+    bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+    float det = u + v + w;
+    if (inside && det != 0.0 && (det > 0.0 ? -1 : 1) == direction)
+    {
+      float T = (u * c.z + v * p.z + w * q.z) / det;
+      bool after = T > prevT || (T == prevT && f > prevFace);
+      if (after && T >= tMin && T < best)
+      {
+        best = T;
+      }
+    }
+    p = q;
+    ip = iq;
+  }
+  return best;
+}
+
+// The entry (t, face) after (prevT, prevFace) in (t, face) order, with
+// t >= tMin: the next boundary face the line o + t v enters through.
+void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float entryT, out uint entryFace)
+{
+  entryT = Infinity;
+  entryFace = NoFace;
+  vec3 inv = vec3(v.x != 0.0 ? 1.0 / v.x : Infinity, v.y != 0.0 ? 1.0 / v.y : Infinity,
+    v.z != 0.0 ? 1.0 / v.z : Infinity);
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0 && !OverBudget())
+  {
+    ++gLoopIterations;
+    int node = stack[--top];
+    vec4 lo = texelFetch(uBVHNodes, 2 * node);
+    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
+    // Slab test on the padded box (float boxes from double ones).
+    vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal);
+    vec3 ta = (lo.xyz - pad - o) * inv, tb = (hi.xyz + pad - o) * inv;
+    vec3 tlo = min(ta, tb), thi = max(ta, tb);
+    for (int k = 0; k < 3; ++k)
+    {
+      if (v[k] == 0.0)
+      {
+        bool outside = o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k];
+        tlo[k] = outside ? Infinity : -Infinity;
+        thi[k] = outside ? -Infinity : Infinity;
+      }
+    }
+    float t0 = max(max(tlo.x, tlo.y), tlo.z), t1 = min(min(thi.x, thi.y), thi.z);
+    if (t0 > t1 || t1 < tMin || t0 > entryT)
+    {
+      continue;
+    }
+    int count = int(hi.w), first = int(lo.w);
+    if (count == 0)
+    {
+      if (top + 2 <= 64)
+      {
+        stack[top++] = first;    // right child
+        stack[top++] = node + 1; // left child
+      }
+      continue;
+    }
+    for (int i = first; i < first + count; ++i)
+    {
+      ++gLoopIterations;
+      uint f = texelFetch(uBVHFaces, i).x;
+      // Where the line enters the mesh through f (walk::FindEntries):
+      // boundary faces face their cell, so along the stored winding's
+      // normal when that runs along the plane normal; the watertight test of
+      // a fanned face's fan or a planar face's triangles.
+      float t = Infinity;
+      int direction = WindingAlongNormal(f) ? 1 : -1;
+      if (IsFanned(f))
+      {
+        t = FanEntryAfter(f, direction, tMin, prevT, prevFace);
+      }
+      else
+      {
+        float tPlanar;
+        t = CrossPlanarFace(f, o, v, direction, tPlanar) ? tPlanar : Infinity;
+      }
+      bool after = t > prevT || (t == prevT && f > prevFace);
+      bool better = t < entryT || (t == entryT && f < entryFace);
+      if (t < Infinity && t >= tMin && after && better)
+      {
+        entryT = t;
+        entryFace = f;
+      }
+    }
+  }
+}

@@ -1,0 +1,318 @@
+//VTK::FaceLinked::Polygon::Dec
+// vtkFaceLinkedPolygonFS.glsl: polygon geometry on the face records: the
+// 2D frame, a face's size, the distance outside a polygon
+// (walk::DistanceOutsidePolygon in Module/FaceLinkedWalk.h), polygon mean
+// value coordinates (Module/PolygonGeometry.h), and the watertight fan
+// crossing (Module/Watertight.h, walk::CrossFan). Part of
+// vtkFaceLinkedVolumeMapperFS.glsl.
+
+void PlaneFrame(vec3 n, out vec3 u, out vec3 v)
+{
+  vec3 a = abs(n.x) < 0.6 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+  u = normalize(cross(n, a));
+  v = cross(n, u);
+}
+
+// A face's size: the largest distance of a vertex from its first vertex.
+float FaceSize(uint f)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 p0 = VertexPoint(b);
+  float size = 0.0;
+  for (uint k = b + 1u; k < e; ++k)
+  {
+    ++gLoopIterations;
+    size = max(size, length(VertexPoint(k) - p0));
+  }
+  return size;
+}
+
+// Distance from x to the nearest edge of face f's polygon, in 3D
+// (walk::DistanceToPolygonEdges).
+float DistanceToPolygonEdges(uint f, vec3 x)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  float best = Infinity;
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    vec3 p = VertexPoint(k), q = VertexPoint(k + 1u < e ? k + 1u : b);
+    vec3 pq = q - p;
+    float len2 = dot(pq, pq);
+    float s = len2 > 0.0 ? clamp(dot(x - p, pq) / len2, 0.0, 1.0) : 0.0;
+    best = min(best, length(x - (p + s * pq)));
+  }
+  return best;
+}
+
+// Distance from x to planar face f measured in its plane (normal n): 0 when
+// the projection of x lies inside or on the polygon (even-odd rule), else
+// the distance to the nearest edge.
+float DistanceOutsidePolygon(uint f, vec3 n, vec3 x)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 U, W;
+  PlaneFrame(n, U, W);
+  vec2 q = vec2(dot(x, U), dot(x, W));
+  bool inside = false;
+  float best = Infinity;
+  vec3 prev = VertexPoint(e - 1u);
+  vec2 pb = vec2(dot(prev, U), dot(prev, W));
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    vec3 p = VertexPoint(k);
+    vec2 pa = vec2(dot(p, U), dot(p, W));
+    if ((pa.y > q.y) != (pb.y > q.y) && q.x < (pb.x - pa.x) * (q.y - pa.y) / (pb.y - pa.y) + pa.x)
+    {
+      inside = !inside;
+    }
+    vec2 edge = pb - pa;
+    float len2 = dot(edge, edge);
+    float s = len2 > 0.0 ? clamp(dot(q - pa, edge) / len2, 0.0, 1.0) : 0.0;
+    best = min(best, length(pa + s * edge - q));
+    pb = pa;
+  }
+  return inside ? 0.0 : best;
+}
+
+// Mean value coordinates of x on planar face f applied to the point scalars
+// (stable tan(alpha/2) on both sides of pi/2, as in PolygonGeometry.h).
+float FaceScalar(uint f, vec3 x)
+{
+  uint first = VertexBegin(f), end = VertexEnd(f);
+  vec3 n = texelFetch(uFacePlanes, int(f)).xyz;
+  vec3 U, V;
+  PlaneFrame(n, U, V);
+  vec2 q = vec2(dot(x, U), dot(x, V));
+  float scale = 0.0;
+  for (uint k = first; k < end; ++k)
+  {
+    ++gLoopIterations;
+    vec3 p = VertexPoint(k);
+    scale = max(scale, length(vec2(dot(p, U), dot(p, V)) - q));
+  }
+  float eps = 1e-6 * max(scale, 1e-30);
+  float sumW = 0.0, sumWF = 0.0;
+  // tan of the half angle at the last edge (last vertex -> first vertex).
+  vec4 pl = VertexPointAndScalar(end - 1u);
+  vec4 pf = VertexPointAndScalar(first);
+  vec2 sl = vec2(dot(pl.xyz, U), dot(pl.xyz, V)) - q;
+  vec2 sf = vec2(dot(pf.xyz, U), dot(pf.xyz, V)) - q;
+  float tPrev;
+  {
+    float rl = length(sl), rf = length(sf);
+    float a2 = sl.x * sf.y - sl.y * sf.x, d = dot(sl, sf);
+    tPrev = d >= 0.0 ? a2 / (rl * rf + d) : (rl * rf - d) / a2;
+  }
+  for (uint k = first; k < end; ++k)
+  {
+    ++gLoopIterations;
+    uint k1 = k + 1u < end ? k + 1u : first;
+    vec4 pi = VertexPointAndScalar(k);
+    vec4 pj = VertexPointAndScalar(k1);
+    vec2 si = vec2(dot(pi.xyz, U), dot(pi.xyz, V)) - q;
+    vec2 sj = vec2(dot(pj.xyz, U), dot(pj.xyz, V)) - q;
+    float ri = length(si), rj = length(sj);
+    if (ri <= eps)
+    {
+      return pi.w; // at a vertex
+    }
+    float a2 = si.x * sj.y - si.y * sj.x, d = dot(si, sj);
+    if (abs(a2) <= eps * (ri + rj) && d < 0.0)
+    {
+      return (rj * pi.w + ri * pj.w) / (ri + rj); // on an edge
+    }
+    float tCur = d >= 0.0 ? a2 / (ri * rj + d) : (ri * rj - d) / a2;
+    float w = (tPrev + tCur) / ri;
+    sumW += w;
+    sumWF += w * pi.w;
+    tPrev = tCur;
+  }
+  return abs(sumW) > 1e-30 ? sumWF / sumW : pf.w;
+}
+
+// --- the watertight ray/triangle test (Module/Watertight.h) ---------------
+
+// The ray in Woop, Benthin and Wald's frame: the axis of the largest
+// direction component is z, and a shear maps the direction to (0, 0, 1).
+ivec3 gRayAxes;
+vec3 gRayShear;
+vec3 gRayOrigin;
+
+void SetWatertightRay(vec3 o, vec3 d)
+{
+  vec3 a = abs(d);
+  int kz = a.x > a.y ? (a.x > a.z ? 0 : 2) : (a.y > a.z ? 1 : 2);
+  int kx = (kz + 1) % 3;
+  int ky = (kx + 1) % 3;
+  if (d[kz] < 0.0)
+  {
+    int tmp = kx; // keep the frame right-handed (winding preserved)
+    kx = ky;
+    ky = tmp;
+  }
+  gRayAxes = ivec3(kx, ky, kz);
+  gRayShear = vec3(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+  gRayOrigin = o;
+}
+
+vec3 WatertightTransform(vec3 p)
+{
+  vec3 q = p - gRayOrigin;
+  return vec3(q[gRayAxes.x] - gRayShear.x * q[gRayAxes.z], q[gRayAxes.y] - gRayShear.y * q[gRayAxes.z],
+    gRayShear.z * q[gRayAxes.z]);
+}
+
+// The edge function of the directed edge a -> b, evaluated for (lower id,
+// higher id) and negated for the other direction: the two triangles of an
+// edge see one value, whatever the compiler fuses (Watertight.h says why).
+// A fan centre has id -1 (below every point): ids are passed as int with
+// -1 for the centre.
+float EdgeFunction(vec3 a, int ia, vec3 b, int ib)
+{
+  return ia < ib ? b.x * a.y - b.y * a.x : -(a.x * b.y - a.y * b.x);
+}
+
+// The crossing of the ray with a fanned face (walk::FanCrossing).
+struct FanCrossing
+{
+  bool Hit;
+  bool OnEdge;
+  float T;
+  vec3 Weights; // centre, vertex k, vertex k + 1
+  uint Vertex;  // k
+};
+
+// One triangle (centre c, p, q) of a fan: keeps its crossing in `ahead`
+// (nearest at or after tFrom) or `behind` (farthest before it) when the
+// orientation is `direction`. k: the polygon vertex of p.
+void FanTriangle(vec3 c, vec3 p, int ip, vec3 q, int iq, uint k, int direction, float tFrom,
+  inout FanCrossing ahead, inout FanCrossing behind)
+{
+  // Woop et al.'s test of the triangle (centre, p, q).
+  float u = EdgeFunction(p, ip, q, iq);
+  float v = EdgeFunction(q, iq, c, -1);
+  float w = EdgeFunction(c, -1, p, ip);
+  bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+  float det = u + v + w;
+  if (inside && det != 0.0)
+  {
+    int sign = det > 0.0 ? -1 : 1; // +1: the ray runs along the triangle's normal
+    float T = (u * c.z + v * p.z + w * q.z) / det;
+    if (sign == direction)
+    {
+      bool isAhead = T >= tFrom;
+      FanCrossing slot = isAhead ? ahead : behind;
+      bool better = isAhead ? (!slot.Hit || T < slot.T) : (!slot.Hit || T > slot.T);
+      if (better)
+      {
+        slot = FanCrossing(true, u == 0.0 || v == 0.0 || w == 0.0, T, vec3(u, v, w) / det, k);
+        if (isAhead)
+        {
+          ahead = slot;
+        }
+        else
+        {
+          behind = slot;
+        }
+      }
+    }
+  }
+}
+
+// Crossings of fanned face f by the ray whose orientation `direction`
+// (+1: along the stored winding's normal, -1: against it) is wanted: the
+// nearest at or after tFrom, else the farthest before it (walk::CrossFan).
+// Two triangles per loop iteration: on llvmpipe the iterations run out.
+FanCrossing CrossFan(uint f, int direction, float tFrom)
+{
+  FanCrossing ahead = FanCrossing(false, false, 0.0, vec3(0.0), 0u);
+  FanCrossing behind = ahead;
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 c = WatertightTransform(FanCentre(f));
+  vec3 p = WatertightTransform(VertexPoint(b));
+  int ip = int(VertexPointId(b));
+  for (uint k = b; k < e; k += 2u)
+  {
+    ++gLoopIterations;
+    uint k1 = k + 1u < e ? k + 1u : b;
+    vec3 q = WatertightTransform(VertexPoint(k1));
+    int iq = int(VertexPointId(k1));
+    FanTriangle(c, p, ip, q, iq, k, direction, tFrom, ahead, behind);
+    if (k + 1u < e)
+    {
+      uint k2 = k + 2u < e ? k + 2u : b;
+      vec3 r = WatertightTransform(VertexPoint(k2));
+      int ir = int(VertexPointId(k2));
+      FanTriangle(c, q, iq, r, ir, k + 1u, direction, tFrom, ahead, behind);
+      q = r;
+      iq = ir;
+    }
+    p = q;
+    ip = iq;
+  }
+  return ahead.Hit ? ahead : behind;
+}
+
+// Whether the ray crosses planar face f with orientation `direction`, and
+// where (walk::CrossPlanarFace): the watertight test of the triangles
+// (first vertex, k, k + 1), whose signed hits sum to the polygon's winding
+// number about the crossing (non-convex polygons too); t at the plane.
+bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  t = 0.0;
+  if (e < b + 3u)
+  {
+    return false;
+  }
+  vec3 a = WatertightTransform(VertexPoint(b));
+  int ia = int(VertexPointId(b));
+  vec3 p = WatertightTransform(VertexPoint(b + 1u));
+  int ip = int(VertexPointId(b + 1u));
+  int winding = 0;
+  for (uint k = b + 1u; k + 1u < e; ++k)
+  {
+    ++gLoopIterations;
+    vec3 q = WatertightTransform(VertexPoint(k + 1u));
+    int iq = int(VertexPointId(k + 1u));
+    float u = EdgeFunction(p, ip, q, iq);
+    float v = EdgeFunction(q, iq, a, ia);
+    float w = EdgeFunction(a, ia, p, ip);
+    bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+    float det = u + v + w;
+    if (inside && det != 0.0)
+    {
+      winding += det > 0.0 ? -1 : 1; // +1: the ray runs along the triangle's normal
+    }
+    p = q;
+    ip = iq;
+  }
+  vec4 pl = texelFetch(uFacePlanes, int(f));
+  float denom = dot(pl.xyz, dir);
+  if (winding * direction <= 0 || denom == 0.0)
+  {
+    return false;
+  }
+  t = (pl.w - dot(pl.xyz, origin)) / denom;
+  return true;
+}
+
+// The point scalar where the ray crosses fanned face f through the triangle
+// of `x`: barycentric on that triangle, the centre taking the mean of the
+// face's vertex values (exact for a field linear in space).
+float FanScalar(uint f, FanCrossing x)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  float mean = 0.0;
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    mean += VertexPointAndScalar(k).w;
+  }
+  mean /= float(e - b);
+  uint k1 = x.Vertex + 1u < e ? x.Vertex + 1u : b;
+  return x.Weights.x * mean + x.Weights.y * VertexPointAndScalar(x.Vertex).w +
+    x.Weights.z * VertexPointAndScalar(k1).w;
+}

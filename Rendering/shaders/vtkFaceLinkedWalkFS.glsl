@@ -1,0 +1,535 @@
+//VTK::FaceLinked::Walk::Dec
+// vtkFaceLinkedWalkFS.glsl: the walk of a ray from cell to cell, rule for
+// rule the walk::Walker of Module/FaceLinkedWalk.h (whose file comment
+// lists the rules), in float, with the same names; the C++ keeps the
+// candidates in a list, the shader walks the cell's faces again for each
+// choice instead. Composites each segment as it goes. Part of
+// vtkFaceLinkedVolumeMapperFS.glsl.
+
+uniform int uMaxCrossings;  // bound on cell crossings per ray
+uniform int uPartsOverlap;  // 1: parts of the mesh overlap (walk the union)
+uniform int uInterpolation; // 1 CellConstant, 2 SegmentLinear, 3 MeanValue
+uniform samplerBuffer uFaceCellValues; // (front cell's value, back cell's value), normalised
+
+// A face of the current cell the ray could leave through (walk::Candidate).
+struct Candidate
+{
+  uint Face;
+  bool Side; // the current cell's side of Face (true: front)
+  float T;
+  bool Fanned;
+  bool OnEdge;
+};
+
+// Whether the ray can leave the cell on side `side` of face f, where, and
+// whether through an edge or vertex of a fan's triangle (Walker::Exit).
+bool Exit(uint f, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool onEdge)
+{
+  onEdge = false;
+  s = Infinity;
+  if (IsFanned(f))
+  {
+    // Leaving the cell: against the normal towards it.
+    int towardsCell = (WindingAlongNormal(f) ? 1 : -1) * (side ? 1 : -1);
+    FanCrossing x = CrossFan(f, -towardsCell, tFrom);
+    s = x.T;
+    onEdge = x.OnEdge;
+    return x.Hit && x.T >= tFrom; // a fan only ahead (Walker::Exit says why)
+  }
+  vec4 pl = PlaneTowards(f, side);
+  float denom = dot(pl.xyz, v);
+  if (!(denom < 0.0))
+  {
+    return false;
+  }
+  s = (pl.w - dot(pl.xyz, o)) / denom;
+  return true;
+}
+
+// The cell's candidates in the walk's order: the faces of its loop after
+// the entry face, then the entry face itself where a later triangle of its
+// fan is left through (a folded fan). `phase` starts at 0; past uMaxLoop
+// loop steps it becomes 3 (the ray is given up). Returns false when no
+// face is left; `valid` says whether this face is a candidate.
+bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
+  inout uint f, inout bool side, inout int phase, inout int visits, out Candidate c, out bool valid)
+{
+  valid = false;
+  c = Candidate(NoFace, true, Infinity, false, false);
+  if (phase == 0)
+  {
+    ++gLoopIterations;
+    Next(f, side);
+    if (++visits > uMaxLoop)
+    {
+      phase = 3;
+      return false;
+    }
+    if (f != entryFace)
+    {
+      float s;
+      bool onEdge;
+      valid = Exit(f, side, o, v, t - tol, s, onEdge);
+      c = Candidate(f, side, s, IsFanned(f), onEdge);
+      return true;
+    }
+    phase = 1;
+  }
+  if (phase == 1)
+  {
+    phase = 2;
+    if (IsFanned(entryFace))
+    {
+      float s;
+      bool onEdge;
+      valid = Exit(entryFace, entrySide, o, v, t + tol, s, onEdge) && s >= t + tol;
+      c = Candidate(entryFace, entrySide, s, true, onEdge);
+      return true;
+    }
+  }
+  return false;
+}
+
+// Distance by which candidate c's polygon misses x (Walker::Miss).
+float Miss(Candidate c, vec3 x)
+{
+  return c.Fanned ? 0.0 : DistanceOutsidePolygon(c.Face, texelFetch(uFacePlanes, int(c.Face)).xyz, x);
+}
+
+// Whether c's polygon holds its own crossing (Walker::Holds).
+bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
+{
+  float size = max(FaceSize(c.Face), 1e-30);
+  miss = c.Fanned ? 0.0 : Miss(c, o + max(t, c.T) * v) / size;
+  return miss <= FL_POLYGON_MISS + tol * length(v) / size;
+}
+
+// Figure 6's nearest plane with the walk's refinements (Walker::ConvexExit);
+// false where no candidate holds its crossing in a cell with a fan.
+bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, Candidate nearest,
+  bool tie, bool cellFanned, bool stepBack, out Candidate exit)
+{
+  exit = nearest;
+  uint f;
+  bool side, valid;
+  int phase, visits;
+  Candidate c;
+  // A ray exactly through a vertex or an edge of a fan's triangle may only
+  // touch the cell there: a fan crossed cleanly further on is the exit.
+  if (nearest.OnEdge && nearest.T <= t + tol)
+  {
+    bool found = false;
+    Candidate clean;
+    f = entryFace; side = entrySide; phase = 0; visits = 0;
+    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+    {
+      if (valid && c.Fanned && !c.OnEdge && c.T > t + tol && (!found || c.T < clean.T))
+      {
+        clean = c;
+        found = true;
+      }
+    }
+    if (found)
+    {
+      exit = clean;
+      return true;
+    }
+  }
+  if (!tie && (!cellFanned || nearest.Fanned))
+  {
+    return true; // the common case: one nearest plane
+  }
+  float miss;
+  if (!tie)
+  {
+    // Beside a fan a plane can be crossed first outside its polygon: the
+    // nearest candidate whose polygon holds its crossing is the exit.
+    if (Holds(nearest, o, v, t, tol, miss))
+    {
+      return true;
+    }
+    bool found = false;
+    f = entryFace; side = entrySide; phase = 0; visits = 0;
+    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+    {
+      if (valid && (!found || c.T < exit.T) && Holds(c, o, v, t, tol, miss))
+      {
+        exit = c;
+        found = true;
+      }
+    }
+    // Came back into this cell from one it only touched: inside, so the
+    // nearest candidate (else it would step back and forth).
+    exit = found ? exit : nearest;
+    return found || stepBack;
+  }
+  // Ties: the polygon that holds its crossing, then an interior face, then
+  // the nearest; failing all, the one that misses least.
+  bool found = false, bestHolds = false, bestInterior = false;
+  float bestMiss = Infinity;
+  f = entryFace; side = entrySide; phase = 0; visits = 0;
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+  {
+    if (!valid || c.T > nearest.T + tol)
+    {
+      continue;
+    }
+    bool holds = Holds(c, o, v, t, tol, miss);
+    bool interior = !IsBoundary(c.Face);
+    bool better = !found || (holds != bestHolds ? holds
+        : holds ? (interior != bestInterior ? interior : c.T < exit.T)
+                : (miss != bestMiss ? miss < bestMiss : c.T < exit.T));
+    if (better)
+    {
+      exit = c;
+      found = true;
+      bestHolds = holds;
+      bestInterior = interior;
+      bestMiss = miss;
+    }
+  }
+  return true;
+}
+
+// In a non-convex cell: the nearest crossing ahead whose polygon holds the
+// hit point (Walker::NonConvexExit).
+void NonConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, out Candidate exit)
+{
+  float vlen = length(v);
+  bool haveBest = false, haveClosest = false, haveNearest = false;
+  Candidate best, closest, nearest;
+  float closestMiss = Infinity;
+  uint f = entryFace;
+  bool side = entrySide, valid;
+  int phase = 0, visits = 0;
+  Candidate c;
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+  {
+    if (!valid)
+    {
+      continue;
+    }
+    if (!haveNearest || c.T < nearest.T)
+    {
+      nearest = c;
+      haveNearest = true;
+    }
+    float size = FaceSize(c.Face);
+    if (c.T < t - tol - FL_NON_CONVEX_BEHIND * size / vlen)
+    {
+      continue;
+    }
+    float miss = Miss(c, o + max(t, c.T) * v) / max(size, 1e-30);
+    bool holds = miss <= FL_POLYGON_MISS + tol * vlen / max(size, 1e-30);
+    if (holds && c.T >= t - tol && (!haveBest || c.T < best.T))
+    {
+      best = c;
+      haveBest = true;
+    }
+    if (!haveClosest || miss < closestMiss || (miss == closestMiss && c.T < closest.T))
+    {
+      closest = c;
+      closestMiss = miss;
+      haveClosest = true;
+    }
+  }
+  exit = haveBest ? best : (haveClosest ? closest : nearest);
+}
+
+float CellValue(uint f, bool front)
+{
+  vec2 v = texelFetch(uFaceCellValues, int(f)).xy;
+  return front ? v.x : v.y;
+}
+
+// The point scalar where the ray crosses face f at t (segment-linear):
+// barycentric on the crossed fan triangle, or the polygon's mean value
+// coordinates. leaving: the crossing leaves the cell on side `side`.
+float CrossingScalar(uint f, bool side, bool leaving, vec3 o, vec3 v, float t, float tol)
+{
+  if (IsFanned(f))
+  {
+    int towardsCell = (WindingAlongNormal(f) ? 1 : -1) * (side ? 1 : -1);
+    FanCrossing x = CrossFan(f, leaving ? -towardsCell : towardsCell, t - tol);
+    return FanScalar(f, x);
+  }
+  return FaceScalar(f, o + t * v);
+}
+
+// Composites the segment [a, b] of the cell entered through (entryFace,
+// entrySide) at t and left at tExit through exitFace.
+void Composite(inout vec4 acc, uint entryFace, bool entrySide, uint exitFace, bool exitSide, vec3 o,
+  vec3 v, float lenScale, float t, float tExit, float a, float b, float tol,
+  inout bool haveEntryScalar, inout float entryScalar)
+{
+  if (uInterpolation == 3)
+  {
+    AddMeanValueSegment(acc, entryFace, entrySide, o, v, a, b, (b - a) * lenScale);
+    return;
+  }
+  float s0, s1;
+  if (uInterpolation == 2)
+  {
+    // The exit scalar of one segment is the entry scalar of the next (the
+    // same face and point): carried over, so that each face's
+    // interpolation runs once per crossing.
+    float fa = haveEntryScalar ? entryScalar
+                               : CrossingScalar(entryFace, entrySide, false, o, v, t, tol);
+    float fb = CrossingScalar(exitFace, exitSide, true, o, v, tExit, tol);
+    entryScalar = fb;
+    haveEntryScalar = true;
+    float span = tExit - t;
+    s0 = span > 0.0 ? mix(fa, fb, (a - t) / span) : fa;
+    s1 = span > 0.0 ? mix(fa, fb, (b - t) / span) : fb;
+  }
+  else
+  {
+    s0 = s1 = CellValue(entryFace, entrySide);
+  }
+  if (s0 == s1)
+  {
+    Add(acc, Lookup(s0), (b - a) * lenScale); // exact in either mode
+  }
+  else if (Transparent(min(s0, s1), max(s0, s1)))
+  {
+    // adds nothing: skip the sampling
+  }
+  else if (uPreIntegrated == 1)
+  {
+    AddSegmentPreIntegrated(acc, s0, s1, (b - a) * lenScale);
+  }
+  else
+  {
+    AddSegment(acc, s0, s1, (b - a) * lenScale);
+  }
+}
+
+// Whether x lies on the cell's side of each of its planar faces' planes,
+// within slack (Walker::InsidePlanes).
+bool InsidePlanes(uint entry, bool side, vec3 x, float slack)
+{
+  uint f = entry;
+  bool s = side;
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    ++gLoopIterations;
+    if (!IsFanned(f))
+    {
+      vec4 pl = PlaneTowards(f, s);
+      if (dot(pl.xyz, x) - pl.w < -slack)
+      {
+        return false;
+      }
+    }
+    Next(f, s);
+    if (f == entry)
+    {
+      break;
+    }
+  }
+  return true;
+}
+
+// Whether x lies on an edge of a boundary face of the cell on side `side`
+// of face `entry` (Walker::OnBoundaryEdge).
+bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
+{
+  uint f = entry;
+  bool s = side;
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    ++gLoopIterations;
+    if (IsBoundary(f) &&
+      DistanceToPolygonEdges(f, x) <= 2.0 * FL_FAN_NON_PLANARITY * FaceSize(f) + tolLength)
+    {
+      return true;
+    }
+    Next(f, s);
+    if (f == entry)
+    {
+      break;
+    }
+  }
+  return false;
+}
+
+// One run from a boundary entry (Walker::Walk); composites the parts in
+// [tLow, tHigh]. Returns false when the ray is given up (pixel marked).
+bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tLow, float tHigh, float tol,
+  inout int crossings, inout float tEnd, inout vec4 acc)
+{
+  uint entryFace = startFace;
+  bool entrySide = true;
+  float t = tStart;
+  // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced.
+  uint zero[FL_ZERO_STEP_MEMORY];
+  for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+  {
+    zero[i] = NoFace;
+  }
+  int zeroSteps = 0;
+  bool bounced = false; // the last cell had no exit: the ray steps back
+  bool haveEntryScalar = false;
+  float entryScalar = 0.0;
+  while (true)
+  {
+    ++gLoopIterations;
+    if (++crossings > uMaxCrossings || OverBudget())
+    {
+      return false;
+    }
+    bool steppedBack = bounced; // this cell was entered by stepping back
+    // Lines 7-23 of figure 6: the candidates among the cell's faces.
+    uint f = entryFace;
+    bool side = entrySide, valid;
+    int phase = 0, visits = 0, count = 0;
+    bool cellFanned = IsFanned(entryFace);
+    Candidate c, nearest = Candidate(NoFace, true, Infinity, false, false);
+    // The nearest candidate and the next nearest: a tie is the second
+    // within tol of the first (one pass over the cell, not two).
+    float minT = Infinity, secondT = Infinity;
+    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+    {
+      cellFanned = cellFanned || c.Fanned;
+      if (valid)
+      {
+        ++count;
+        if (c.T < minT)
+        {
+          secondT = minT;
+          minT = c.T;
+          nearest = c;
+        }
+        else if (c.T < secondT)
+        {
+          secondT = c.T;
+        }
+      }
+    }
+    if (phase == 3)
+    {
+      return false; // a cell loop longer than the largest cell
+    }
+    bool tie = secondT <= minT + tol;
+    // Lines 24-34: the exit face.
+    Candidate exit;
+    bool haveExit = false;
+    if (count > 0)
+    {
+      if (CellIsNonConvex(entryFace, entrySide))
+      {
+        NonConvexExit(entryFace, entrySide, o, v, t, tol, exit);
+        haveExit = true;
+      }
+      else
+      {
+        haveExit = ConvexExit(entryFace, entrySide, o, v, t, tol, nearest, tie, cellFanned, steppedBack, exit);
+      }
+    }
+    bool bounce = !haveExit;
+    bounced = bounce;
+    if (bounce)
+    {
+      // The ray only touches this cell: entered from outside, the run ends;
+      // else step back into the cell it came from at the same t.
+      if (IsBoundary(entryFace))
+      {
+        tEnd = t;
+        return true;
+      }
+      exit = Candidate(entryFace, entrySide, t, IsFanned(entryFace), false);
+    }
+    // Never cross a remembered face again at the same t.
+    bool remembered = false;
+    for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+    {
+      remembered = remembered || zero[i] == exit.Face;
+    }
+    if (!bounce && exit.T <= t + tol && remembered)
+    {
+      bool found = false;
+      Candidate other;
+      f = entryFace; side = entrySide; phase = 0; visits = 0;
+      while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+      {
+        bool known = false;
+        for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+        {
+          known = known || zero[i] == c.Face;
+        }
+        if (valid && !known && (!found || max(c.T, t) < max(other.T, t)))
+        {
+          other = c;
+          found = true;
+        }
+      }
+      if (!found)
+      {
+        // Stuck at a point: on an edge of the boundary the ray leaves the
+        // mesh there, else it is given up.
+        if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
+        {
+          tEnd = t;
+          return true;
+        }
+        return false;
+      }
+      exit = other;
+    }
+    // Stepped back into a cell that the ray, too, may only touch here: a
+    // segment to an exit ahead must lie inside the cell's planes.
+    if (steppedBack && !bounce && exit.T > t + tol &&
+      !InsidePlanes(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, tol * length(v)))
+    {
+      if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
+      {
+        tEnd = t;
+        return true;
+      }
+      return false;
+    }
+    float tExit = max(t, exit.T);
+    if (tExit > t + tol)
+    {
+      for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+      {
+        zero[i] = NoFace;
+      }
+      zeroSteps = 0;
+    }
+    else
+    {
+      for (int i = FL_ZERO_STEP_MEMORY - 1; i > 0; --i)
+      {
+        zero[i] = zero[i - 1];
+      }
+      zero[0] = exit.Face;
+      // A cycle of three or more cells around a point: move on.
+      if (++zeroSteps > FL_ZERO_STEP_NUDGE_AFTER)
+      {
+        tExit += float(FL_ZERO_STEP_NUDGE) * tol;
+        zeroSteps = 0;
+        haveEntryScalar = false; // the next entry point moved
+      }
+    }
+    float a = max(t, tLow), b = min(tExit, tHigh);
+    if (b > a)
+    {
+      Composite(acc, entryFace, entrySide, exit.Face, exit.Side, o, v, lenScale, t, tExit, a, b, tol,
+        haveEntryScalar, entryScalar);
+    }
+    else
+    {
+      haveEntryScalar = false;
+    }
+    t = tExit;
+    tEnd = tExit;
+    if (IsBoundary(exit.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
+    {
+      return true;
+    }
+    // Continue in the cell on the other side of the exit face.
+    entryFace = exit.Face;
+    entrySide = !exit.Side;
+  }
+}
