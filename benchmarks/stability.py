@@ -27,6 +27,25 @@ is the box chord (computed independently, in closed form). Per case:
 Rays per case: a quarter through mesh vertices, a quarter along cell
 edges, a quarter grazing faces (offsets 0, 1e-12, -1e-9, 1e-6 off the
 face plane), a quarter random through the bounds.
+
+A second section, watertightness on warped faces (issue 10), takes the real
+meshes the project generates whose faces are warped (fltest.warped_meshes:
+the flange, the snappy flange, a squareBend polyDualMesh, hexahedra with
+every point moved), whose boundary is no box. Per mesh: --rays random rays
+through the bounds plus a tenth as many through boundary vertices and
+through and along boundary edges, traced in double and in float (the GPU
+walk's twin), each chord against the brute-force chord through the
+boundary surface fanned around each face's vertex average (the structure's
+geometry of a warped face; Testing/Cxx/FaceLinkedTestOracle.cxx, no
+FaceLinked code). A ray is lost when it fails or its chord is off by more
+than 1 % of the diagonal from the chord of every ray within delta of it
+(delta: 1e-9 of the diagonal in double, 1e-5 in float, as for the boxes;
+the rays moved by delta across it in eight directions stand for them).
+On the GPU, a --gpu-size^2 view with a coverage transfer function (opaque
+white over a black background): a pixel whose ray and its four quarter-pixel
+neighbours all pass more than 0.5 % of the diagonal through the surface
+must not come out background. Reported per mesh beside the share of faces
+fanned and the GPU bytes per face.
 """
 
 import argparse
@@ -44,6 +63,7 @@ sys.path.insert(0, os.path.join(ROOT, "Testing", "Python"))
 import facelinked  # noqa: E402
 import facelinked_meshes as M  # noqa: E402
 from facelinked import scene  # noqa: E402
+import fltest  # noqa: E402
 from fltest import build  # noqa: E402
 
 # Asserted bounds: backward chord error (see the module comment) and GPU
@@ -250,6 +270,211 @@ def gpu_part(grid, size):
     return results
 
 
+# --- watertightness on warped faces (issue 10) ------------------------------------
+
+LOST = 0.01          # of the diagonal: a chord off by more is a lost ray
+P99_BOUND = {"double": 1e-6, "float": 1e-4}
+DELTA = {"double": 1e-9, "float": 1e-5}  # of the diagonal: the backward error's move
+COVERAGE_CHORD = 0.005  # of the diagonal: a pixel ray that long through the mesh must show
+# Rays exactly through a boundary vertex or along a boundary edge are
+# degenerate: rounding decides on which side of the surface they pass, and
+# where the surface bends there the walk can take the other side than a ray
+# a hair away (it leaves at the vertex and misses the re-entry, or cycles
+# between cells it only touches and is given up). Measured (issue 10, 200
+# rays of each kind per mesh): in double none through vertices and 0 to
+# 1.5 % along edges failed or were lost, in float up to 0.5 % and 2 %;
+# before fans 0.5 % and 7.7 % (double, flange). They are reported, and at
+# most this share of each kind may fail or be lost; every other ray must
+# not.
+DEGENERATE = ("boundary vertex", "boundary edge")
+DEGENERATE_BOUND = 0.03
+
+
+def backward_miss(oracle, o, d, traced, delta):
+    """Distance of each traced chord from the range of the oracle's chords
+    of the ray and of the eight rays moved by delta across it (at 45 degree
+    steps around it: a ray along a boundary edge has a different chord on
+    each side, and a notch can be as narrow as a right angle). NaN-free
+    where any of them has a chord (a touching ray has none)."""
+    a = np.where(np.abs(d[:, :1]) < 0.6, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    u = np.cross(d, a)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(d, u)
+    chords = [oracle.chords(o, d)]
+    for k in range(8):
+        phi = k * math.pi / 4.0
+        chords.append(oracle.chords(o + delta * (math.cos(phi) * u + math.sin(phi) * w), d))
+    c = np.array(chords)
+    lo, hi = np.nanmin(c, axis=0), np.nanmax(c, axis=0)
+    return np.maximum(np.maximum(lo - traced, traced - hi), 0.0)
+
+
+def watertight_cpu(out, oracle, rays, seed):
+    """Per precision: failed and lost rays (the degenerate kinds apart), and
+    the 99th percentile and max forward error / diagonal of random rays."""
+    rng = np.random.default_rng(seed)
+    diag = scene.diagonal(out)
+    o, d = fltest.random_rays_through_bounds(out, rng, rays)
+    kinds = [("random", o, d)] + fltest.boundary_rays(out, rng, max(rays // 10, 50))
+    # Through boundary edges at random directions as well as along them.
+    eo, ed = kinds[-1][1], kinds[-1][2]
+    cross = rng.normal(size=ed.shape)
+    cross /= np.linalg.norm(cross, axis=1, keepdims=True)
+    kinds.append(("through boundary edge", eo + 2 * diag * ed - 2 * diag * cross, cross))
+    exact = {k: oracle.chords(ko, kd) for k, ko, kd in kinds}
+    results = {}
+    for precision in ("double", "float"):
+        tracer = facelinked.vtkFaceLinkedRayTracer()
+        tracer.SetInputData(out)
+        if precision == "float":
+            tracer.SetPrecisionToFloat()
+        r = {"failed": 0, "lost": 0, "compared": 0, "seconds": 0.0}
+        for kind, ko, kd in kinds:
+            t0 = time.perf_counter()
+            traced, _ = fltest.segment_chords(tracer, ko, kd)
+            r["seconds"] += time.perf_counter() - t0
+            failed = np.isnan(traced)
+            r["failed"] += int(failed.sum())
+            ok = ~failed
+            forward = np.abs(traced - exact[kind]) / diag
+            if kind == "random":
+                f = forward[ok & ~np.isnan(exact[kind])]
+                r["compared"] = int(f.size)
+                r["p99"], r["max"] = float(np.percentile(f, 99)), float(f.max())
+            # Backward error only where the forward one is not already small.
+            suspect = ok & ~(forward <= 1e-6)
+            lost = 0
+            if suspect.any():
+                delta = DELTA[precision] * diag + 100 * float(np.spacing(np.abs(ko).max()))
+                miss = backward_miss(oracle, ko[suspect], kd[suspect], traced[suspect], delta) / diag
+                lost = int((miss > LOST).sum())
+            if kind in DEGENERATE:
+                # Exactly through a boundary vertex or along a boundary edge:
+                # counted apart (DEGENERATE_BOUND says why).
+                r[kind] = (int(failed.sum()), lost)
+                r["failed"] -= int(failed.sum())
+            else:
+                r["lost"] += lost
+        results[precision] = r
+    return results, {k: len(ko) for k, ko, _ in kinds}
+
+
+def watertight_gpu(out, oracle, size):
+    """Pixels showing background where the mesh is, and given-up rays, in a
+    coverage view; and the GPU's bytes per face."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+    from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolumeProperty
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction, vtkUnstructuredGrid
+
+    grid = vtkUnstructuredGrid()
+    grid.ShallowCopy(out)
+    x = vtk_to_numpy(grid.GetPoints().GetData())[:, 0].astype(float)
+    arr = numpy_to_vtk(x.copy(), deep=True)
+    arr.SetName("coverage")
+    grid.GetPointData().AddArray(arr)
+    diag = scene.diagonal(grid)
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(x.min(), 1, 1, 1)
+    color.AddRGBPoint(x.max(), 1, 1, 1)
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(x.min(), 0.99)
+    opacity.AddPoint(x.max(), 0.99)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(diag / 1000.0)
+    ren = scene.default_renderer(grid, 33.0, 27.0)
+    ren.SetBackground(0, 0, 0)
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    gpu, mapper, _ = scene.gpu_image(grid, ren, prop, size, size, "coverage", "point", window=win)
+    incomplete = mapper.GetNumberOfIncompleteRays()
+    bytes_per_face = mapper.GetBytesPerFace()
+    # The pixel rays, and quarter-pixel moves of them: (near, far) points
+    # (the image's row 0 is at the bottom, as display y).
+    def rays(dx, dy):
+        o, d = [], []
+        for y in range(size):
+            for xx in range(size):
+                ends = []
+                for z in (0.0, 1.0):
+                    ren.SetDisplayPoint(xx + 0.5 + dx, y + 0.5 + dy, z)
+                    ren.DisplayToWorld()
+                    w = ren.GetWorldPoint()
+                    ends.append(np.array(w[:3]) / w[3])
+                v = ends[1] - ends[0]
+                o.append(ends[0])
+                d.append(v / np.linalg.norm(v))
+        return np.array(o), np.array(d)
+    inside = np.ones(size * size, bool)
+    for dx, dy in ((0, 0), (0.25, 0), (-0.25, 0), (0, 0.25), (0, -0.25)):
+        o, d = rays(dx, dy)
+        c = oracle.chords(o, d)
+        inside &= np.nan_to_num(c, nan=0.0) > COVERAGE_CHORD * diag
+    shown = gpu.reshape(-1, 3).max(axis=1) > 0.5
+    holes = int((inside & ~shown).sum())
+    ren.RemoveAllViewProps()
+    win.RemoveRenderer(ren)
+    win.Finalize()
+    return {"holes": holes, "inside": int(inside.sum()), "incomplete": incomplete,
+            "bytes_per_face": bytes_per_face}
+
+
+def watertight_section(rays, gpu_size, quick):
+    lines = ["", "## Watertightness on warped faces", "",
+             f"Per mesh: {rays:,} random rays, and a tenth as many through boundary vertices, "
+             f"along boundary edges and through them; GPU: a {gpu_size}x{gpu_size} coverage view.",
+             "",
+             "| mesh | cells | faces fanned | GPU bytes/face | precision | random and through-edge "
+             "rays: failed | lost | chord error / diagonal, random rays: 99th pct | max | "
+             "through boundary vertices: failed | lost | along boundary edges: failed | lost | "
+             "GPU pixels inside | GPU background there | GPU incomplete |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    failures = []
+    for i, (name, (desc, make)) in enumerate(fltest.warped_meshes(full=not quick).items()):
+        f, _ = build(make())
+        if not f.GetBuildSucceeded():
+            failures.append(f"{name}: the build failed: {f.GetLastError()}")
+            continue
+        out = f.GetOutput()
+        oracle = fltest.SurfaceChords(out, fans=True)
+        cpu, counts = watertight_cpu(out, oracle, rays, seed=200 + i)
+        gpu = watertight_gpu(out, oracle, gpu_size)
+        fanned = f"{f.GetNumberOfFannedFaces():,} of {f.GetNumberOfFaces():,} " \
+                 f"({100.0 * f.GetNumberOfFannedFaces() / max(f.GetNumberOfFaces(), 1):.1f} %)"
+        mesh_cols = [desc, f"{out.GetNumberOfCells():,}", fanned, f"{gpu['bytes_per_face']:.1f}"]
+        gpu_cols = [str(gpu["inside"]), str(gpu["holes"]), str(gpu["incomplete"])]
+        for precision, r in cpu.items():
+            first = precision == "double"
+            cols = (mesh_cols if first else [""] * 4) + [
+                precision, str(r["failed"]), str(r["lost"]), f"{r['p99']:.1e}", f"{r['max']:.1e}",
+                str(r["boundary vertex"][0]), str(r["boundary vertex"][1]),
+                str(r["boundary edge"][0]), str(r["boundary edge"][1])] + \
+                (gpu_cols if first else [""] * 3)
+            lines.append("| " + " | ".join(cols) + " |")
+            print(lines[-1], f"({r['seconds']:.1f} s tracing)", flush=True)
+            if r["failed"] or r["lost"]:
+                failures.append(f"{name}, {precision}: {r['failed']} rays failed, {r['lost']} lost")
+            for kind in DEGENERATE:
+                bad = sum(r[kind])
+                if bad > DEGENERATE_BOUND * counts[kind]:
+                    failures.append(f"{name}, {precision}: {bad} of {counts[kind]} rays ({kind}) "
+                                    f"failed or were lost (bound {DEGENERATE_BOUND:.0%})")
+            if r["p99"] > P99_BOUND[precision]:
+                failures.append(f"{name}, {precision}: 99th percentile chord error {r['p99']:.1e} > "
+                                f"{P99_BOUND[precision]:g} of the diagonal")
+        if gpu["holes"] or gpu["incomplete"]:
+            failures.append(f"{name}: GPU shows background in {gpu['holes']} pixels where the mesh "
+                            f"is, {gpu['incomplete']} rays incomplete")
+    lines += ["", f"Bounds asserted: no ray failed or lost (off by more than {LOST:g} of the diagonal "
+              f"from every ray within delta) but those exactly through boundary vertices or along "
+              f"boundary edges, of which at most {DEGENERATE_BOUND:.0%} of each kind "
+              f"(benchmarks/stability.py says why), "
+              f"99th percentile chord error of random rays at most "
+              f"{P99_BOUND['double']:g} (double) and {P99_BOUND['float']:g} (float) of the diagonal, "
+              f"no GPU pixel background where the mesh is, no GPU ray incomplete."]
+    return lines, failures
+
+
 def main(args=None):
     if args is None or not hasattr(args, "rays"):
         ap = argparse.ArgumentParser(description=__doc__,
@@ -258,7 +483,7 @@ def main(args=None):
         ap.add_argument("--gpu-size", type=int, default=320)
         ap.add_argument("--out", default="bench-results")
         ap.add_argument("--quick", action="store_true")
-        args = ap.parse_args([] if args is None else None)
+        args = ap.parse_args()
     rays = getattr(args, "rays", 100000)
     gpu_size = getattr(args, "gpu_size", 320)
     if args.quick:
@@ -302,7 +527,11 @@ def main(args=None):
     lines += ["", f"Bounds asserted: 0 incomplete rays, chord error within {CHORD_BOUND:g} of "
               f"the diagonal of the exact chord of a ray moved by at most delta "
               f"({CHORD_BOUND:g} of the diagonal + {ULPS} ulps of the coordinates), "
-              f"GPU RMSE <= {GPU_RMSE_BOUND}. Run took {(time.perf_counter() - started) / 60:.1f} min."]
+              f"GPU RMSE <= {GPU_RMSE_BOUND}."]
+    w_lines, w_failures = watertight_section(2000 if args.quick else rays, gpu_size, args.quick)
+    lines += w_lines
+    failures += w_failures
+    lines += ["", f"Run took {(time.perf_counter() - started) / 60:.1f} min."]
     with open(os.path.join(args.out, "stability.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     for f in failures:

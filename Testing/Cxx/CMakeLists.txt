@@ -24,3 +24,11 @@ set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES ENVIRONMENT "DI
 if (NOT FACELINKED_REQUIRE_EGL)
   set_tests_properties(gl.TestFaceLinkedEGLRenderWindow PROPERTIES SKIP_RETURN_CODE 125)
 endif ()
+
+# The chord oracle of the Python tests and the stability report (loaded with
+# ctypes by fltest.py): brute force over the triangulated boundary, sharing
+# no code with the walk it judges.
+find_package(Threads REQUIRED)
+add_library(FaceLinkedTestOracle SHARED FaceLinkedTestOracle.cxx)
+target_link_libraries(FaceLinkedTestOracle PRIVATE Threads::Threads)
+target_compile_options(FaceLinkedTestOracle PRIVATE -O3)

@@ -342,17 +342,22 @@ def hex_block(nx, ny, nz, origin=(0.0, 0.0, 0.0), spacing=(1.0, 1.0, 1.0)):
     return _attach_scalars(_make_grid(pts, _hex_block_cells(nx, ny, nz)))
 
 
-def perturbed_hex_block(n, amplitude, seed=0):
+def perturbed_hex_block(n, amplitude, seed=0, move_boundary=False):
     """hex_block(n, n, n) (unit spacing) with interior points moved randomly.
 
     Each interior point moves by amplitude * U(-1, 1) per axis (spacing is 1),
     from numpy's default_rng(seed), so quad faces are no longer planar while
     the boundary stays the flat box [0, n]^3.  amplitude <= 0.25 keeps every
-    hex's corners in their own octant (no inverted cells)."""
+    hex's corners in their own octant (no inverted cells).  move_boundary:
+    every point moves, the boundary's too, so that boundary faces are warped
+    as well (rays can slip between planar models of neighbouring boundary
+    faces there)."""
     pts = _lattice_points(n, n, n, (0, 0, 0), (1, 1, 1))
     rng = np.random.default_rng(seed)
     disp = amplitude * rng.uniform(-1.0, 1.0, size=pts.shape)
     interior = np.all((pts > 0.5) & (pts < n - 0.5), axis=1)
+    if move_boundary:
+        interior[:] = True
     pts[interior] += disp[interior]
     return _attach_scalars(_make_grid(pts, _hex_block_cells(n, n, n)))
 

@@ -4,7 +4,10 @@ the VTK-extracted boundary surface by brute-force ray/triangle intersection,
 point-in-cell by the generalized winding number of VTK's own cell faces).
 None of the references uses FaceLinked code."""
 
+import ctypes
 import math
+import os
+import subprocess
 
 import numpy as np
 from vtkmodules.util.misc import calldata_type
@@ -81,14 +84,29 @@ class SurfaceChords:
     Moller-Trumbore intersection with every triangle (vtkOBBTree misses
     hits on the torus, so it is not used)."""
 
-    def __init__(self, grid, planarize=False):
+    def __init__(self, grid, planarize=False, fans=False):
         """planarize: project each boundary polygon onto its Newell plane
         through its centroid before fan-triangulating it, i.e. model warped
-        faces by planes, as the face-linked structure does. Without it,
-        VTK's triangulation of warped faces is used."""
+        faces by planes. fans: triangulate each boundary polygon as a fan
+        around its vertex average, the geometry OpenFOAM gives faces (and
+        the face-linked walk gives warped ones). Without either, VTK's
+        triangulation of warped faces is used."""
         surf = vtkDataSetSurfaceFilter()
         surf.SetInputData(grid)
-        if planarize:
+        if fans:
+            surf.Update()
+            poly = surf.GetOutput()
+            pts = vtk_to_numpy(poly.GetPoints().GetData()).astype(float)
+            offs = vtk_to_numpy(poly.GetPolys().GetOffsetsArray())
+            conn = vtk_to_numpy(poly.GetPolys().GetConnectivityArray())
+            tris = []
+            for b, e in zip(offs[:-1], offs[1:]):
+                q = pts[conn[b:e]]
+                centre = q.mean(axis=0)
+                tris.extend((centre, q[k], q[(k + 1) % len(q)]) for k in range(len(q)))
+            tris = np.array(tris)
+            self.a, self.e1, self.e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+        elif planarize:
             surf.Update()
             poly = surf.GetOutput()
             pts = vtk_to_numpy(poly.GetPoints().GetData()).astype(float)
@@ -114,6 +132,26 @@ class SurfaceChords:
             self.e1 = pts[ids[:, 1]] - self.a
             self.e2 = pts[ids[:, 2]] - self.a
         self.diag = diagonal(grid)
+
+    def triangles(self):
+        """The surface's triangles, (n, 3, 3)."""
+        return np.stack([self.a, self.a + self.e1, self.a + self.e2], axis=1)
+
+    def chords(self, origins, directions):
+        """chord() of many rays at once, by the C++ brute force of
+        Testing/Cxx/FaceLinkedTestOracle.cxx (the same test as hits(), every
+        ray against every triangle; no FaceLinked code): an array, NaN where
+        chord() gives None. Directions of unit length."""
+        lib = oracle_library()
+        tris = np.ascontiguousarray(self.triangles().reshape(-1, 9), dtype=np.float64)
+        rays = np.ascontiguousarray(np.hstack([np.asarray(origins, float), np.asarray(directions, float)]))
+        out = np.empty(len(rays))
+        ptr = ctypes.POINTER(ctypes.c_double)
+        lib.facelinked_oracle_chords(tris.ctypes.data_as(ptr), ctypes.c_int64(len(tris)),
+                                     rays.ctypes.data_as(ptr), ctypes.c_int64(len(rays)),
+                                     ctypes.c_double(1e-9 * self.diag), out.ctypes.data_as(ptr),
+                                     ctypes.c_int(os.cpu_count() or 1))
+        return out
 
     def hits(self, o, v):
         o, v = np.asarray(o, float), np.asarray(v, float)
@@ -233,3 +271,142 @@ class CellWinding:
 def random_unit(rng):
     v = rng.normal(size=3)
     return v / np.linalg.norm(v)
+
+
+_ORACLE = None
+
+
+def oracle_library():
+    """The chord oracle (libFaceLinkedTestOracle.so, built with the tests):
+    $FACELINKED_TEST_ORACLE (ctest sets it), else next to the build tree's
+    Python package. A missing oracle is an error, not a skipped check."""
+    global _ORACLE
+    if _ORACLE is None:
+        path = os.environ.get("FACELINKED_TEST_ORACLE")
+        if not path:
+            import facelinked
+            pkg = os.path.dirname(os.path.abspath(facelinked.__file__))
+            path = os.path.normpath(os.path.join(pkg, "..", "..", "..", "libFaceLinkedTestOracle.so"))
+        if not os.path.exists(path):
+            raise RuntimeError(f"the tests' chord oracle {path} is missing: build the project's tests "
+                               "(target FaceLinkedTestOracle) or set FACELINKED_TEST_ORACLE")
+        lib = ctypes.CDLL(path)
+        ptr = ctypes.POINTER(ctypes.c_double)
+        lib.facelinked_oracle_chords.argtypes = [ptr, ctypes.c_int64, ptr, ctypes.c_int64,
+                                                 ctypes.c_double, ptr, ctypes.c_int]
+        lib.facelinked_oracle_chords.restype = ctypes.c_int
+        _ORACLE = lib
+    return _ORACLE
+
+
+# --- generated meshes with warped faces ---------------------------------------
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+GENERATE = os.path.join(HERE, "..", "Data", "generate")
+
+
+def mesh_cache():
+    return os.environ.get("FACELINKED_TEST_CACHE",
+                          os.path.join(os.path.expanduser("~"), ".cache", "facelinked", "test-meshes"))
+
+
+def generated(name, script, *args):
+    """The grid a generator script of Testing/Data/generate writes, made
+    once into mesh_cache() (OpenFOAM runs there: seconds to a minute)."""
+    from facelinked import read_mesh
+    path = os.path.join(mesh_cache(), name + ".vtu")
+    if not os.path.exists(path):
+        os.makedirs(mesh_cache(), exist_ok=True)
+        import facelinked
+        env = dict(os.environ)
+        pkg_root = os.path.dirname(os.path.dirname(os.path.abspath(facelinked.__file__)))
+        env["PYTHONPATH"] = os.pathsep.join([pkg_root, env.get("PYTHONPATH", "")])
+        tmp = path + ".part.vtu"
+        run = subprocess.run(["bash", os.path.join(GENERATE, script), tmp, *args], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if run.returncode != 0:
+            raise RuntimeError(f"{script} {' '.join(args)} failed:\n{run.stdout[-3000:]}")
+        os.replace(tmp, path)
+    return read_mesh(path)
+
+
+def warped_meshes(full=False):
+    """name -> (description, maker): the real meshes with warped faces that
+    issue 10's checks use. full: the stability report's larger versions."""
+    import facelinked
+    import facelinked_meshes as M
+    from facelinked import read_mesh
+    n = 40 if full else 10
+    return {
+        "flange": ("flange: OpenFOAM polyDualMesh (the embedded default)",
+                   lambda: read_mesh(facelinked.DEFAULT_DATASET)),
+        "snappy": ("snappy flange: OpenFOAM snappyHexMesh, hanging nodes",
+                   lambda: generated("snappy_flange", "make_snappy_flange.sh")),
+        "squarebend": (f"squareBend polyDualMesh: a curved duct (blockMesh / {2 if full else 4})",
+                       lambda: generated(f"squarebend_dual_{2 if full else 4}", "make_squarebend_dual.sh",
+                                         "--divisor", "2" if full else "4")),
+        "moved_hexes": (f"{n ** 3:,} hexahedra, every point moved by up to 0.1 of a cell",
+                        lambda: M.perturbed_hex_block(n, 0.1, seed=3, move_boundary=True)),
+    }
+
+
+def boundary_rays(grid, rng, count):
+    """(kind, origins, directions): `count` each of rays through random
+    boundary vertices (random directions) and along random boundary edges,
+    starting two diagonals before their target point."""
+    surf = vtkDataSetSurfaceFilter()
+    surf.SetInputData(grid)
+    surf.Update()
+    poly = surf.GetOutput()
+    pts = vtk_to_numpy(poly.GetPoints().GetData()).astype(float)
+    offs = vtk_to_numpy(poly.GetPolys().GetOffsetsArray())
+    conn = vtk_to_numpy(poly.GetPolys().GetConnectivityArray())
+    diag = diagonal(grid)
+    used = np.unique(conn)
+    targets = pts[used[rng.integers(len(used), size=count)]]
+    dirs = rng.normal(size=(count, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    out = [("boundary vertex", targets - 2 * diag * dirs, dirs)]
+    faces = rng.integers(len(offs) - 1, size=count)
+    a_list, b_list = [], []
+    for f in faces:
+        b, e = offs[f], offs[f + 1]
+        k = int(rng.integers(e - b))
+        a_list.append(pts[conn[b + k]])
+        b_list.append(pts[conn[b + (k + 1) % (e - b)]])
+    a, b = np.array(a_list), np.array(b_list)
+    d = (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True)
+    target = a + rng.uniform(size=(count, 1)) * (b - a)
+    out.append(("boundary edge", target - 2 * diag * d, d))
+    return out
+
+
+def random_rays_through_bounds(grid, rng, count):
+    """Rays from two diagonals away towards random points of the bounds
+    (grown by 5 %), random directions."""
+    b = np.array(grid.GetBounds()).reshape(3, 2)
+    lo, hi = b[:, 0], b[:, 1]
+    diag = np.linalg.norm(hi - lo)
+    d = rng.normal(size=(count, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    target = lo + (hi - lo) * rng.uniform(-0.05, 1.05, size=(count, 3))
+    return target - 2 * diag * d, d
+
+
+def segment_chords(tracer, origins, directions):
+    """Sum of segment lengths per ray (NaN where the trace failed) and the
+    segments (cells, (n, 2) t) per ray."""
+    cells, ts = vtkIdList(), vtkDoubleArray()
+    chords = np.empty(len(origins))
+    segments = []
+    for i in range(len(origins)):
+        n = tracer.TraceRay(origins[i].tolist(), directions[i].tolist(), cells, ts)
+        if n < 0:
+            chords[i] = np.nan
+            segments.append(None)
+            continue
+        seg = vtk_to_numpy(ts).reshape(-1, 2).copy() if n > 0 else np.zeros((0, 2))
+        chords[i] = float((seg[:, 1] - seg[:, 0]).sum())
+        segments.append(([cells.GetId(k) for k in range(n)], seg))
+    return chords, segments
+

@@ -153,9 +153,34 @@ SCENES = {
 }
 
 
-def compare(gpu, cpu):
-    d = np.abs(gpu - cpu).max(axis=2)
-    return float(np.sqrt(((gpu - cpu) ** 2).mean())), float(np.percentile(d, 99.9)), float(d.max())
+def compare(gpu, cpu, ties=False):
+    """(RMSE, 99.9th percentile, max) of the per-pixel difference.
+
+    ties: the pixel rays run exactly along faces (lattice_rays): such a ray
+    lies between two columns of cells, or on the boundary between the
+    mesh and the outside, and either side is a right answer; which one a
+    walk takes depends on the last bit of the ray (the GPU's float ray and
+    the CPU's double ray differ there). In that parallel view with cell
+    scalars every pixel of a column of cells has its column's colour, so
+    the pixel's right answers are the reference's colours of the pixel and
+    its 8 neighbours: the smallest difference to them is compared."""
+    if not ties:
+        d = np.abs(gpu - cpu).max(axis=2)
+        return float(np.sqrt(((gpu - cpu) ** 2).mean())), float(np.percentile(d, 99.9)), float(d.max())
+    h, w, _ = cpu.shape
+    padded = np.pad(cpu, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    best = None
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            diff = np.abs(gpu - padded[dy:dy + h, dx:dx + w])
+            key = diff.max(axis=2)
+            if best is None:
+                best, best_key = diff, key
+            else:
+                take = key < best_key
+                best = np.where(take[..., None], diff, best)
+                best_key = np.where(take, key, best_key)
+    return float(np.sqrt((best ** 2).mean())), float(np.percentile(best_key, 99.9)), float(best_key.max())
 
 
 def regression(win, name, tmp_path):
@@ -188,7 +213,7 @@ def test_scene_matches_cpu_reference_and_baseline(name, tmp_path):
     image, ref = scene.reference_image(out, ren, prop, W, H, array, assoc)
     assert ref.GetNumberOfIncompleteRays() == 0
     cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
-    rmse, p999, worst = compare(gpu, cpu)
+    rmse, p999, worst = compare(gpu, cpu, ties=name == "lattice_rays")
     print(f"{name}: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}, "
           f"{mapper.GetBytesPerFace():.1f} GPU bytes/face")
     # 8-bit output alone gives RMSE ~0.0012; float32 and the tabulated
@@ -369,7 +394,7 @@ def test_many_rays_complete(name):
     assert mapper.GetNumberOfIncompleteRays() == 0
     image, _ = scene.reference_image(out, ren, prop, 400, 300, array, assoc)
     cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
-    rmse, p999, worst = compare(gpu, cpu)
+    rmse, p999, worst = compare(gpu, cpu, ties=name == "lattice_rays")
     print(f"{name} at 400x300: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}")
     assert rmse < 0.006 and p999 < 0.08
 
@@ -570,9 +595,12 @@ def test_mode_matches_cpu_reference(name, interpolation, integration):
 
 def test_modes_differ_where_the_model_differs():
     """On a field that is not linear inside the cells, segment-linear and
-    mean value interpolation give different images (the mode is really
-    switched), and pre-integration and sampling of the same model agree to
-    the node tolerance."""
+    mean value interpolation give different images, and the GPU draws the
+    model it was asked for: each GPU image is much nearer the CPU reference
+    of its own model than the two models are to each other. Pre-integration
+    and sampling of the same model agree to the node tolerance. (Until
+    issue 10 the first check passed on magenta pixels: mean value rays cut
+    off by llvmpipe's loop budget. Every render now asserts complete rays.)"""
     grid = M.voronoi_box(40, seed=8)
     pts = vtk_to_numpy_points(grid)
     field = numpy_to_vtk(np.sin(6.0 * pts[:, 0]) * np.cos(5.0 * pts[:, 1]) + pts[:, 2], deep=True)
@@ -583,14 +611,24 @@ def test_modes_differ_where_the_model_differs():
     for interpolation, integration in POINT_MODES:
         gpu, mapper, win = scene.gpu_image(out, ren, prop, 64, 48, "wave", "point",
                                            interpolation=interpolation, integration=integration)
+        assert mapper.GetNumberOfIncompleteRays() == 0
         images[interpolation, integration] = gpu
         ren.RemoveAllViewProps()
         win.RemoveRenderer(ren)  # a renderer must not stay in two windows
         win.Finalize()
-    d_model = np.abs(images["linear", "sampled"] - images["meanvalue", "sampled"]).max()
+    cpu = {}
+    for interpolation in ("linear", "meanvalue"):
+        image, ref = scene.reference_image(out, ren, prop, 64, 48, "wave", "point",
+                                           interpolation=interpolation, integration="sampled")
+        assert ref.GetNumberOfIncompleteRays() == 0
+        cpu[interpolation] = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    d_model = np.abs(cpu["linear"] - cpu["meanvalue"]).max()
+    d_gpu = {m: np.abs(images[m, "sampled"] - cpu[m]).max() for m in cpu}
     d_integration = np.abs(images["linear", "sampled"] - images["linear", "pre"]).max()
-    print(f"linear vs mean value: {d_model:.3f}; sampled vs pre-integrated: {d_integration:.4f}")
-    assert d_model > 0.05
+    print(f"linear vs mean value (CPU): {d_model:.3f}; GPU vs CPU: linear {d_gpu['linear']:.4f}, "
+          f"mean value {d_gpu['meanvalue']:.4f}; sampled vs pre-integrated: {d_integration:.4f}")
+    assert d_model > 0.03
+    assert max(d_gpu.values()) < d_model / 4
     assert d_integration < 0.02
 
 

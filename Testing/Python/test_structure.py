@@ -271,6 +271,34 @@ def test_bad_input_overlapping_blocks():
     import re
     pairs = re.findall(r"cell (\d+) \(its boundary face \d+\) lies inside cell (\d+)", w[0])
     assert pairs and all((int(a) < first) != (int(b) < first) for a, b in pairs), w[0]
+    # Rays draw the union of the parts, each point once: the chord is that
+    # of the union of the two boxes, in closed form, in double and float.
+    import numpy as np
+    from fltest import box_chord, trace, tracer_for
+    out = f.GetOutput()
+    lo_a, hi_a = np.zeros(3), np.array([4.0, 2.0, 2.0])
+    lo_b, hi_b = lo_a + (2.0, 0.3, 0.4), hi_a + (2.0, 0.3, 0.4)
+    lo_i, hi_i = np.maximum(lo_a, lo_b), np.minimum(hi_a, hi_b)
+    rng = np.random.default_rng(4)
+    for precision in ("double", "float"):
+        tracer = tracer_for(out)
+        if precision == "float":
+            tracer.SetPrecisionToFloat()
+        worst = 0.0
+        for _ in range(300):
+            d = rng.normal(size=3)
+            d /= np.linalg.norm(d)
+            o = rng.uniform([0, 0, 0], [6, 2.3, 2.4]) - 20.0 * d
+            # Both boxes are convex, so the union's chord is the sum less the
+            # intersection's.
+            union = box_chord(o, d, lo_a, hi_a) + box_chord(o, d, lo_b, hi_b) - \
+                box_chord(o, d, lo_i, hi_i)
+            n, cells, segs = trace(tracer, o, d)
+            assert n >= 0, tracer.GetLastError()
+            assert all(segs[k, 0] >= segs[k - 1, 1] - 1e-6 for k in range(1, n))  # no point twice
+            worst = max(worst, abs((segs[:, 1] - segs[:, 0]).sum() - union))
+        print(f"overlapping blocks, {precision}: worst union chord error {worst:.1e}")
+        assert worst < (1e-9 if precision == "double" else 1e-4)
     for clean in (M.perturbed_hex_block(8, 0.2, seed=1), scene.read_mesh(facelinked.DEFAULT_DATASET)):
         f, msgs = build(clean)
         assert f.GetNumberOfOverlappingCells() == 0, msgs.warnings

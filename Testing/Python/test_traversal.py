@@ -17,6 +17,7 @@ import pytest
 import facelinked
 import facelinked_meshes as M
 from facelinked import scene
+import fltest
 from fltest import CellWinding, SurfaceChords, box_chord, build, diagonal, trace, tracer_for
 
 
@@ -37,15 +38,17 @@ MESHES = {
     "voronoi_tiny": (lambda: M.transformed(M.voronoi_box(80, seed=2), scale=1e-6), 1000, 1e-9),
     "voronoi_huge": (lambda: M.transformed(M.voronoi_box(80, seed=2), scale=1e6), 1000, 1e-9),
     "voronoi_far": (lambda: M.transformed(M.voronoi_box(80, seed=2), offset=(1e6, -1e6, 1e6)), 1000, 1e-9),
-    # Projected onto their planes, neighbouring warped polygons no longer
-    # share edges exactly: rays near those edges see a slightly different
-    # surface, hence 1e-5 here (measured: median 0, max 9e-7).
-    "flange": (lambda: scene.read_mesh(facelinked.DEFAULT_DATASET), 2000, 1e-5),
+    # Warped faces, crossed as fans around their vertex average: the oracle
+    # is VTK's boundary surface fanned the same way (faces below the fan
+    # threshold keep their plane, hence not 1e-14).
+    "flange": (lambda: scene.read_mesh(facelinked.DEFAULT_DATASET), 2000, 1e-6),
+    "perturbed_hexes_boundary": (lambda: M.perturbed_hex_block(6, 0.1, seed=4, move_boundary=True), 2000, 1e-9),
 }
 # Meshes whose boundary faces are warped: their chords are compared with the
-# boundary polygons projected onto their own planes (the structure's model
-# of a warped face); VTK's triangulation of them differs by up to the warp.
-WARPED_BOUNDARY = {"flange"}
+# boundary polygons fanned around their vertex average (the structure's
+# model of a warped face); VTK's own triangulation of them differs by up to
+# the warp, and is reported beside.
+WARPED_BOUNDARY = {"flange", "perturbed_hexes_boundary"}
 
 
 @pytest.fixture(scope="module", params=sorted(MESHES))
@@ -74,7 +77,7 @@ def random_rays(grid, count, seed):
 def test_random_rays(mesh):
     name, grid, count, tol = mesh
     tracer = tracer_for(grid)
-    chords = SurfaceChords(grid, planarize=name in WARPED_BOUNDARY)
+    chords = SurfaceChords(grid, fans=name in WARPED_BOUNDARY)
     vtk_chords = SurfaceChords(grid) if name in WARPED_BOUNDARY else chords
     vtk_errors = []
     winding = CellWinding(grid)
@@ -163,8 +166,7 @@ def hard_rays(grid, rng, count):
         cell = grid.GetCell(int(rng.integers(grid.GetNumberOfCells())))
         face = cell.GetFace(int(rng.integers(cell.GetNumberOfFaces())))
         q = np.array([grid.GetPoint(face.GetPointId(k)) for k in range(face.GetNumberOfPoints())])
-        n = np.cross(q[1] - q[0], q[2] - q[0])
-        n /= np.linalg.norm(n)
+        n = fltest.newell_normal(q)  # not q0, q1, q2: they can be collinear (hanging nodes)
         u = np.cross(n, rng.normal(size=3))
         u /= np.linalg.norm(u)
         d = u + rng.choice([0.0, 1e-12, -1e-9, 1e-6]) * n
@@ -285,3 +287,124 @@ def test_nonconvex_mesh_reentry():
             assert abs((segs[:, 1] - segs[:, 0]).sum() - chords.chord(o, d)) < 1e-12
             assert n == 0 or len(hits) >= 2 * (len(gaps) + 1) - 2  # entries and exits
     assert found > 0, "no ray re-entered the U: the test mesh is not concave"
+
+
+# --- the GPU walk's float twin against the double tracer (issue 10) -------------
+
+# Measured (issue 10): up to 5 of 150 rays along interior edges of the
+# flange fail in one precision or both (3.3 %), at vertices where many fanned
+# cells meet and zero-length steps around the vertex exhaust the faces the
+# walk may take; none of the random rays.
+DEGENERATE_SHARE = 0.04
+
+
+@pytest.fixture(scope="module", params=sorted(fltest.warped_meshes()))
+def warped_mesh(request):
+    desc, make = fltest.warped_meshes()[request.param]
+    f, msgs = build(make())
+    assert f.GetBuildSucceeded(), msgs.errors
+    assert f.GetNumberOfFannedFaces() > 0  # what this test is about
+    return request.param, f.GetOutput()
+
+
+def long_cells(cells, segs, threshold):
+    return [c for c, (t0, t1) in zip(cells, segs) if t1 - t0 > threshold]
+
+
+def is_subsequence(short, long):
+    it = iter(long)
+    return all(any(c == x for x in it) for c in short)
+
+
+def test_float_twin_against_double(warped_mesh):
+    """vtkFaceLinkedRayTracer.SetPrecisionToFloat() (the walk the shader
+    runs, over the GPU records, in float) against the double tracer, ray by
+    ray, on meshes with warped (fanned) faces: random rays, and rays through
+    mesh vertices, along cell edges and grazing faces, interior ones
+    included. A ray's chord is well-conditioned when the oracle's chords of
+    the ray moved by 1e-5 of the diagonal (float's tolerance) across it
+    spread by less than 1e-4 of the diagonal; those rays complete in both
+    precisions and their chords agree to 1e-4 of the diagonal. Random and
+    vertex rays, which do not run in a face plane, cross the cells they
+    spend more than 2e-3 of the diagonal in in the same order, entering and
+    leaving them within 1e-4 of the diagonal. Random rays must all pass.
+    Rays exactly through a vertex, along an edge or in a face plane are
+    degenerate, rounding decides their side (benchmarks/stability.py,
+    DEGENERATE): of each kind at most DEGENERATE_SHARE may fail or differ."""
+    name, grid = warped_mesh
+    diag = diagonal(grid)
+    oracle = SurfaceChords(grid, fans=True)
+    rng = np.random.default_rng(11)
+    rays = [("random", o, d) for o, d in random_rays(grid, 400, seed=12)] + hard_rays(grid, rng, 150)
+    origins = np.array([o for _, o, _ in rays])
+    dirs = np.array([d for _, _, d in rays])
+    exact = oracle.chords(origins, dirs)
+    moved = [oracle.chords(origins + 1e-5 * diag * m, dirs) for m in perpendiculars(dirs)]
+    spread = np.nanmax(moved, axis=0) - np.nanmin(moved, axis=0)
+    well = ~np.isnan(exact) & (spread < 1e-4 * diag)
+    double, single = tracer_for(grid), tracer_for(grid)
+    single.SetPrecisionToFloat()
+    stats = {}
+    for i, (kind, o, d) in enumerate(rays):
+        st = stats.setdefault(kind, {"rays": 0, "well": 0, "failed": 0, "errors": [], "order": 0,
+                                     "ends": 0.0})
+        st["rays"] += 1
+        if not well[i]:
+            continue
+        st["well"] += 1
+        nd, cd, sd = trace(double, o, d)
+        nf, cf, sf = trace(single, o, d)
+        if nd < 0 or nf < 0:
+            st["failed"] += 1
+            continue
+        st["errors"].append(abs((sd[:, 1] - sd[:, 0]).sum() - (sf[:, 1] - sf[:, 0]).sum()) / diag)
+        if kind not in ("random", "vertex"):
+            continue
+        main = long_cells(cd, sd, 2e-3 * diag)
+        if not is_subsequence(main, cf):
+            st["order"] += 1
+            continue
+        # Each main cell's span (a cell left and re-entered at a vertex has
+        # two segments in one precision and one in the other).
+        span_d, span_f = spans(cd, sd), spans(cf, sf)
+        for c in main:
+            st["ends"] = max(st["ends"], float(np.abs(span_f[c] - span_d[c]).max()) / diag)
+    for kind, st in stats.items():
+        e = np.array(st["errors"] or [0.0])
+        print(f"{name}, {kind} rays: {st['rays']} ({st['well']} well-conditioned), failed "
+              f"{st['failed']}, |float - double| chord / diagonal: 99th pct "
+              f"{np.percentile(e, 99):.1e}, max {e.max():.1e}; {st['order']} cross their main cells "
+              f"in another order; worst segment end {st['ends']:.1e}")
+    for kind, st in stats.items():
+        e = np.array(st["errors"] or [0.0])
+        assert st["well"] >= 0.3 * st["rays"], (kind, "too few well-conditioned rays to judge")
+        assert np.percentile(e, 99) < 1e-4, kind
+        if kind != "random":
+            # Exactly through a vertex, along an edge, in a face plane: the
+            # degenerate rays of benchmarks/stability.py (DEGENERATE).
+            assert st["failed"] + (e > 0.01).sum() + st["order"] <= DEGENERATE_SHARE * st["rays"], \
+                (kind, st)
+            continue
+        assert st["failed"] == 0, (kind, st["failed"])
+        assert e.max() < 1e-3, kind
+        assert st["order"] == 0, (kind, st["order"])
+        assert st["ends"] < 1e-4, kind
+
+
+def spans(cells, segs):
+    """cell -> [first entry, last exit] over its segments."""
+    out = {}
+    for c, (t0, t1) in zip(cells, segs):
+        lo, hi = out.get(c, (t0, t1))
+        out[c] = np.array([min(lo, t0), max(hi, t1)])
+    return out
+
+
+def perpendiculars(dirs, count=8):
+    """`count` unit vectors across each direction, at equal angles."""
+    a = np.where(np.abs(dirs[:, :1]) < 0.6, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    u = np.cross(dirs, a)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(dirs, u)
+    return [math.cos(2 * math.pi * k / count) * u + math.sin(2 * math.pi * k / count) * w
+            for k in range(count)]
