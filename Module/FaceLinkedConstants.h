@@ -68,7 +68,10 @@ inline constexpr double TerminationAlpha = 0.999;
 /// polygon holds its crossing, at an exit, within this fraction of its
 /// size. NonConvexBehind: there, a crossing this fraction of its face's size
 /// behind the ray still counts (warped faces make neighbouring planes
-/// disagree by a fraction of a face). BoxPad: the BVH's boxes are grown by
+/// disagree by a fraction of a face). StepBackSlack: a ray stepped back
+/// into a cell may leave it by a segment outside the cell's planes up to
+/// this fraction of the exit face's size (a ray through a vertex next to a
+/// sliver face, 1e-5 of a face wide, crosses such a piece). BoxPad: the BVH's boxes are grown by
 /// this fraction of their size (float boxes from double ones).
 template <typename Real>
 struct WalkTolerances;
@@ -79,6 +82,7 @@ struct WalkTolerances<double>
   static constexpr double Tie = 1e-10;
   static constexpr double PolygonMiss = 1e-9;
   static constexpr double NonConvexBehind = 0.05;
+  static constexpr double StepBackSlack = 1e-4;
   static constexpr double BoxPad = 1e-9;
 };
 
@@ -88,6 +92,7 @@ struct WalkTolerances<float>
   static constexpr float Tie = 1e-5f;
   static constexpr float PolygonMiss = 1e-5f;
   static constexpr float NonConvexBehind = 0.05f;
+  static constexpr float StepBackSlack = 1e-4f;
   static constexpr float BoxPad = 1e-5f;
 };
 

@@ -58,7 +58,10 @@
 //     is then remembered and that cell's next candidate is taken: there
 //     the nearest candidate is the exit even where none holds its
 //     crossing, but a segment to an exit ahead must lie inside the cell's
-//     planes (its midpoint is tested), else the ray is stuck as below.
+//     planes (its midpoint is tested) unless it is shorter than
+//     StepBackSlack of the exit face's size, else that cell is only touched
+//     too, and the ray steps back once more, through the face it entered
+//     that cell by at this t, if any, else it is stuck as below.
 //   Zero-length steps. The last ZeroStepMemory faces crossed since t last
 //     advanced are not crossed again at the same t, within Tie (the nearest
 //     other candidate is taken; with none left, the ray is stuck: on an edge
@@ -485,6 +488,12 @@ public:
     std::fill(zero, zero + ZeroStepMemory, NoFace);
     int zeroSteps = 0;
     bool bounced = false; // the last cell had no exit: the ray steps back
+    // The face and side by which the previous cell was entered, and when:
+    // where the cell stepped back into is only touched too, the ray steps
+    // back once more through it.
+    FaceId backFace = NoFace;
+    Side backSide = Side::Front;
+    Real backT = 0;
     for (;;)
     {
       if (++Crossings > S.MaxCrossings())
@@ -592,8 +601,11 @@ public:
         exit = other;
       }
       // Stepped back into a cell that the ray, too, may only touch here: a
-      // segment to an exit ahead must lie inside the cell's planes.
+      // segment to an exit ahead must lie inside the cell's planes, unless
+      // it is within StepBackSlack of the exit face's size (next to a
+      // sliver face; its length still belongs to the chord).
       if (steppedBack && !bounce && exit->T > t + Tolerance &&
+        exit->T - t > Real(Tol::StepBackSlack) * FaceSize<Real>(S, exit->Face) / glm::length(V) &&
         !InsidePlanes(entryFace, entrySide, O + Real(0.5) * (t + exit->T) * V))
       {
         if (OnBoundaryEdge(entryFace, entrySide, O + t * V))
@@ -605,7 +617,23 @@ public:
           tEnd = t;
           return TraceStatus::Ok;
         }
-        return TraceStatus::NoExitFace;
+        if (backFace == NoFace || S.IsBoundary(backFace) || backT < t - Tolerance)
+        {
+          return TraceStatus::NoExitFace;
+        }
+        // This cell too is only touched (a tie through an edge took the
+        // wrong side of it): step back once more, through the face it was
+        // entered by at this t, into the cell before it.
+        Candidates.assign(1, { backFace, backSide, t, S.IsFanned(backFace) });
+        exit = &Candidates.front();
+        bounced = true;
+        backFace = NoFace;
+      }
+      else if (!bounce)
+      {
+        backFace = entryFace;
+        backSide = entrySide;
+        backT = t;
       }
       Real tExit = std::max(t, exit->T);
       if (tExit > t + Tolerance)

@@ -369,6 +369,10 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
   }
   int zeroSteps = 0;
   bool bounced = false; // the last cell had no exit: the ray steps back
+  // The face and side by which the previous cell was entered, and when.
+  uint backFace = NoFace;
+  bool backSide = true;
+  float backT = 0.0;
   bool haveEntryScalar = false;
   float entryScalar = 0.0;
   while (true)
@@ -477,8 +481,10 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
       exit = other;
     }
     // Stepped back into a cell that the ray, too, may only touch here: a
-    // segment to an exit ahead must lie inside the cell's planes.
+    // segment to an exit ahead must lie inside the cell's planes, unless it
+    // is within FL_STEP_BACK_SLACK of the exit face's size.
     if (steppedBack && !bounce && exit.T > t + tol &&
+      exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
       !InsidePlanes(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, tol * length(v)))
     {
       if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
@@ -486,7 +492,20 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
         tEnd = t;
         return true;
       }
-      return false;
+      if (backFace == NoFace || IsBoundary(backFace) || backT < t - tol)
+      {
+        return false;
+      }
+      // This cell too is only touched: step back once more.
+      exit = Candidate(backFace, backSide, t, IsFanned(backFace), false);
+      bounced = true;
+      backFace = NoFace;
+    }
+    else if (!bounce)
+    {
+      backFace = entryFace;
+      backSide = entrySide;
+      backT = t;
     }
     float tExit = max(t, exit.T);
     if (tExit > t + tol)

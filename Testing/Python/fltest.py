@@ -212,8 +212,12 @@ def box_chord(o, v, lo, hi, with_sines=False):
 
 class CellWinding:
     """Point-in-cell by the generalized winding number of the cell's faces as
-    VTK's own cell classes give them (fan-triangulated): about 1 inside,
-    about 0 outside, for convex and non-convex closed cells alike."""
+    VTK's own cell classes give them, each fan-triangulated around its vertex
+    average: about 1 inside, about 0 outside, for convex and non-convex
+    closed cells alike. A planar face's fan covers its polygon whatever the
+    apex; a warped face's fan around its vertex average is the surface
+    OpenFOAM computes face areas and centres from, so two cells sharing a
+    face split space along the same surface and no point is in neither."""
 
     def __init__(self, grid):
         self.grid = grid
@@ -228,35 +232,15 @@ class CellWinding:
                 ids = [face.GetPointId(k) for k in range(face.GetNumberOfPoints())]
                 if face.GetCellType() == VTK_PIXEL:  # voxel faces: lattice order
                     ids = [ids[0], ids[1], ids[3], ids[2]]
-                p = [self.grid.GetPoint(i) for i in ids]
-                for k in range(1, len(p) - 1):
-                    tris.append((p[0], p[k], p[k + 1]))
+                p = np.array([self.grid.GetPoint(i) for i in ids], dtype=float)
+                if len(p) == 3:
+                    tris.append(p)
+                    continue
+                centre = p.mean(axis=0)
+                for k in range(len(p)):
+                    tris.append((centre, p[k], p[(k + 1) % len(p)]))
             self.cache[cell_id] = np.array(tris, dtype=float)
         return self.cache[cell_id]
-
-    def _planes(self, cell_id):
-        """Per face of the cell: unit Newell normal, centroid, warp (largest
-        distance of a face vertex from that plane)."""
-        key = ("planes", cell_id)
-        if key not in self.cache:
-            cell = self.grid.GetCell(int(cell_id))
-            out = []
-            for f in range(cell.GetNumberOfFaces()):
-                face = cell.GetFace(f)
-                q = np.array([self.grid.GetPoint(face.GetPointId(k)) for k in range(face.GetNumberOfPoints())])
-                if face.GetCellType() == VTK_PIXEL:
-                    q = q[[0, 1, 3, 2]]
-                n = newell_normal(q)
-                centre = q.mean(axis=0)
-                out.append((n, centre, np.abs((q - centre) @ n).max()))
-            self.cache[key] = out
-        return self.cache[key]
-
-    def near_warped_face(self, cell_id, x):
-        """Whether x lies within twice a face's warp of that face's plane: the
-        band where a warped face's planar model and VTK's triangulation of it
-        disagree about which cell holds x."""
-        return any(abs(n @ (np.asarray(x) - c)) <= 2.0 * warp for n, c, warp in self._planes(cell_id))
 
     def winding(self, cell_id, x):
         tri = self._triangles(cell_id) - np.asarray(x, float)

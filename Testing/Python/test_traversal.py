@@ -39,9 +39,10 @@ MESHES = {
     "voronoi_huge": (lambda: M.transformed(M.voronoi_box(80, seed=2), scale=1e6), 1000, 1e-9),
     "voronoi_far": (lambda: M.transformed(M.voronoi_box(80, seed=2), offset=(1e6, -1e6, 1e6)), 1000, 1e-9),
     # Warped faces, crossed as fans around their vertex average: the oracle
-    # is VTK's boundary surface fanned the same way (faces below the fan
-    # threshold keep their plane, hence not 1e-14).
-    "flange": (lambda: scene.read_mesh(facelinked.DEFAULT_DATASET), 2000, 1e-6),
+    # is VTK's boundary surface fanned the same way. Faces warped by less
+    # than FanNonPlanarity (1e-10 of their size) keep their plane, hence
+    # 1e-9, not 1e-14 (3.6e-15 measured on the flange).
+    "flange": (lambda: scene.read_mesh(facelinked.DEFAULT_DATASET), 2000, 1e-9),
     "perturbed_hexes_boundary": (lambda: M.perturbed_hex_block(6, 0.1, seed=4, move_boundary=True), 2000, 1e-9),
 }
 # Meshes whose boundary faces are warped: their chords are compared with the
@@ -111,7 +112,7 @@ def test_random_rays(mesh):
                     continue
                 checked_cells += 1
                 mid = o + 0.5 * (t0 + t1) * d
-                if winding.winding(c, mid) < 0.5 and not winding.near_warped_face(c, mid):
+                if winding.winding(c, mid) < 0.5:
                     wrong_cells += 1
     errors = np.array(errors)
     print(f"{name}: {count} rays, {failed} failed, {compared} chords compared, median/max "
