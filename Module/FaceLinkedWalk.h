@@ -19,7 +19,11 @@
 //     faces or by both, never by neither, and never before the boundary.
 //     A walk starts at each entry at or past the end of the last walk
 //     (minus Tie); an entry within Tie of the last one is the same entry
-//     through a neighbouring face. In a mesh whose parts overlap without
+//     through a neighbouring face. In the first cell of a run past the
+//     last one, a boundary face crossed at or before the last run's end is
+//     no exit (in float a ray that leaves and re-enters the mesh within Tie
+//     would take that exit again).
+//     In a mesh whose parts overlap without
 //     sharing faces (PartsOverlap) a walk also starts at entries inside the
 //     last one and keeps only what lies past its end, so that each point
 //     is drawn once (the union). A walk that only touches the mesh (it ends
@@ -458,6 +462,7 @@ public:
         continue; // the same entry through a neighbouring face, or one the last walk covered
       }
       Real runEnd = e.T;
+      SkipBoundaryUntil = inside ? -std::numeric_limits<Real>::max() : tEnd;
       // Inside the last walk (overlapping parts): only what lies past it.
       const TraceStatus st = Walk(e.Face, e.T, std::max(tMin, inside ? tEnd : tMin), tMax, runEnd, out);
       if (st != TraceStatus::Ok)
@@ -524,11 +529,12 @@ public:
         cellFanned = cellFanned || S.IsFanned(f);
         Real s;
         bool onEdge;
-        if (Exit(f, side, t - Tolerance, s, onEdge))
+        if (Exit(f, side, t - Tolerance, s, onEdge) && !(S.IsBoundary(f) && s <= SkipBoundaryUntil))
         {
           Candidates.push_back({ f, side, s, S.IsFanned(f), onEdge });
         }
       }
+      SkipBoundaryUntil = -std::numeric_limits<Real>::max(); // the first cell only
       // A fan can fold: the ray may leave through a later triangle of the
       // fanned face it entered by (strictly later, so the walk advances).
       if (S.IsFanned(entryFace))
@@ -925,6 +931,10 @@ private:
   WatertightRay<Real> Ray;
   WalkCounters* Counters;
   Real Tolerance = 0;
+  /// In a run's first cell, boundary faces crossed at or before this t
+  /// (the end of the last run) are not exits: in float a ray that leaves
+  /// the mesh and re-enters it within Tie would take its last exit again.
+  Real SkipBoundaryUntil = -std::numeric_limits<Real>::max();
   std::int64_t Crossings = 0;
   std::vector<Candidate<Real>> Candidates;
 };

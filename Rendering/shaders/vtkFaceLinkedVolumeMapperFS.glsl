@@ -155,6 +155,7 @@ void main()
       continue; // the same entry through a neighbouring face, or one the last walk covered
     }
     float runEnd = entryT;
+    gSkipBoundaryUntil = inside ? -Infinity : tEnd;
     if (!Walk(o, v, lenScale, entryFace, entryT, max(tNear, inside ? tEnd : tNear), tFar, tol,
           crossings, runEnd, acc))
     {

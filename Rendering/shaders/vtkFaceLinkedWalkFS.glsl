@@ -51,6 +51,10 @@ bool Exit(uint f, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool 
 // fan is left through (a folded fan). `phase` starts at 0; past uMaxLoop
 // loop steps it becomes 3 (the ray is given up). Returns false when no
 // face is left; `valid` says whether this face is a candidate.
+// In a run's first cell, boundary faces crossed at or before this t (the
+// end of the last run) are not exits (Walker::SkipBoundaryUntil).
+float gSkipBoundaryUntil = -Infinity;
+
 bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
   inout uint f, inout bool side, inout int phase, inout int visits, out Candidate c, out bool valid)
 {
@@ -69,7 +73,7 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
     {
       float s;
       bool onEdge;
-      valid = Exit(f, side, o, v, t - tol, s, onEdge);
+      valid = Exit(f, side, o, v, t - tol, s, onEdge) && !(IsBoundary(f) && s <= gSkipBoundaryUntil);
       c = Candidate(f, side, s, IsFanned(f), onEdge);
       return true;
     }
@@ -547,6 +551,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
     {
       return true;
     }
+    gSkipBoundaryUntil = -Infinity; // the first cell only
     // Continue in the cell on the other side of the exit face.
     entryFace = exit.Face;
     entrySide = !exit.Side;
