@@ -280,12 +280,12 @@ COVERAGE_CHORD = 0.005  # of the diagonal: a pixel ray that long through the mes
 # degenerate: rounding decides on which side of the surface they pass, and
 # where the surface bends there the walk can take the other side than a ray
 # a hair away (it leaves at the vertex and misses the re-entry, or cycles
-# between cells it only touches and is given up). Measured (issue 10, 200
-# rays of each kind per mesh): in double none through vertices and 0 to
-# 1.5 % along edges failed or were lost, in float up to 0.5 % and 2 %;
-# before fans 0.5 % and 7.7 % (double, flange). They are reported, and at
-# most this share of each kind may fail or be lost; every other ray must
-# not.
+# between cells it only touches and is given up). Measured (issue 10,
+# 10,000 rays of each kind per mesh): through vertices at most 0.05 % in
+# double and 0.04 % in float failed or were lost, along edges at most 1 %
+# and 1.5 %; before fans 0.5 % and 7.7 % (double, flange, 200 rays). They
+# are reported, and at most this share of each kind may fail or be lost;
+# every other ray must not.
 DEGENERATE = ("boundary vertex", "boundary edge")
 DEGENERATE_BOUND = 0.03
 
