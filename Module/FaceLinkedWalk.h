@@ -226,14 +226,13 @@ struct FanCrossing
   Real Weights[3] = { 0, 0, 0 };
 };
 
-/// Crossings of fanned face f by the ray whose orientation `direction`
-/// (+1: along the stored winding's normal, -1: against it) is wanted: the
-/// nearest at or after tFrom, else the farthest before it.
-template <typename Real, typename View>
-FanCrossing<Real> CrossFan(const View& view, const WatertightRay<Real>& ray, FaceId f, int direction,
-  Real tFrom, WalkCounters* counters)
+/// Calls hit(k, centre, p, q, h) for each triangle (centre, vertex k, vertex k + 1)
+/// of fanned face f that the ray crosses with orientation `direction` (+1:
+/// along the stored winding's normal, -1: against it).
+template <typename Real, typename View, typename Hit>
+void ForEachFanCrossing(const View& view, const WatertightRay<Real>& ray, FaceId f, int direction,
+  WalkCounters* counters, Hit&& hit)
 {
-  FanCrossing<Real> ahead, behind;
   const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
   const WatertightVertex<Real> c{ ray.Transform(view.FanCentre(f)), -1 };
   WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b)), view.VertexPointId(b) };
@@ -247,6 +246,23 @@ FanCrossing<Real> CrossFan(const View& view, const WatertightRay<Real>& ray, Fac
       ++counters->FanTests;
     }
     if (h.Hit && h.Sign == direction)
+    {
+      hit(k, c, p, q, h);
+    }
+    p = q;
+  }
+}
+
+/// Crossings of fanned face f by the ray whose orientation `direction` is
+/// wanted: the nearest at or after tFrom, else the farthest before it.
+template <typename Real, typename View>
+FanCrossing<Real> CrossFan(const View& view, const WatertightRay<Real>& ray, FaceId f, int direction,
+  Real tFrom, WalkCounters* counters)
+{
+  FanCrossing<Real> ahead, behind;
+  ForEachFanCrossing<Real>(view, ray, f, direction, counters,
+    [&](std::int64_t k, const WatertightVertex<Real>& c, const WatertightVertex<Real>& p,
+      const WatertightVertex<Real>& q, const TriangleHit<Real>& h)
     {
       FanCrossing<Real>& slot = h.T >= tFrom ? ahead : behind;
       const bool better = h.T >= tFrom ? (!slot.Hit || h.T < slot.T) : (!slot.Hit || h.T > slot.T);
@@ -263,9 +279,7 @@ FanCrossing<Real> CrossFan(const View& view, const WatertightRay<Real>& ray, Fac
         slot.Weights[1] = v / det;
         slot.Weights[2] = w / det;
       }
-    }
-    p = q;
-  }
+    });
   return ahead.Hit ? ahead : behind;
 }
 
@@ -276,24 +290,9 @@ template <typename Real, typename View>
 void FanCrossings(const View& view, const WatertightRay<Real>& ray, FaceId f, int direction,
   std::vector<Real>& ts, WalkCounters* counters)
 {
-  const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
-  const WatertightVertex<Real> c{ ray.Transform(view.FanCentre(f)), -1 };
-  WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b)), view.VertexPointId(b) };
-  for (std::int64_t k = b; k < e; ++k)
-  {
-    const std::int64_t k1 = k + 1 < e ? k + 1 : b;
-    const WatertightVertex<Real> q{ ray.Transform(view.VertexPoint(k1)), view.VertexPointId(k1) };
-    const TriangleHit<Real> h = IntersectTriangle(c, p, q);
-    if (counters)
-    {
-      ++counters->FanTests;
-    }
-    if (h.Hit && h.Sign == direction)
-    {
-      ts.push_back(h.T);
-    }
-    p = q;
-  }
+  ForEachFanCrossing<Real>(view, ray, f, direction, counters,
+    [&](std::int64_t, const WatertightVertex<Real>&, const WatertightVertex<Real>&,
+      const WatertightVertex<Real>&, const TriangleHit<Real>& h) { ts.push_back(h.T); });
 }
 
 /// Whether the ray crosses planar face f with orientation `direction` (as

@@ -84,12 +84,10 @@ class SurfaceChords:
     Moller-Trumbore intersection with every triangle (vtkOBBTree misses
     hits on the torus, so it is not used)."""
 
-    def __init__(self, grid, planarize=False, fans=False):
-        """planarize: project each boundary polygon onto its Newell plane
-        through its centroid before fan-triangulating it, i.e. model warped
-        faces by planes. fans: triangulate each boundary polygon as a fan
-        around its vertex average, the geometry OpenFOAM gives faces (and
-        the face-linked walk gives warped ones). Without either, VTK's
+    def __init__(self, grid, fans=False):
+        """fans: triangulate each boundary polygon as a fan around its
+        vertex average, the geometry OpenFOAM gives faces (and the
+        face-linked walk gives warped ones). Without it, VTK's
         triangulation of warped faces is used."""
         surf = vtkDataSetSurfaceFilter()
         surf.SetInputData(grid)
@@ -104,21 +102,6 @@ class SurfaceChords:
                 q = pts[conn[b:e]]
                 centre = q.mean(axis=0)
                 tris.extend((centre, q[k], q[(k + 1) % len(q)]) for k in range(len(q)))
-            tris = np.array(tris)
-            self.a, self.e1, self.e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
-        elif planarize:
-            surf.Update()
-            poly = surf.GetOutput()
-            pts = vtk_to_numpy(poly.GetPoints().GetData()).astype(float)
-            offs = vtk_to_numpy(poly.GetPolys().GetOffsetsArray())
-            conn = vtk_to_numpy(poly.GetPolys().GetConnectivityArray())
-            tris = []
-            for b, e in zip(offs[:-1], offs[1:]):
-                q = pts[conn[b:e]]
-                n = newell_normal(q)
-                centre = q.mean(axis=0)
-                q = q - np.outer((q - centre) @ n, n)
-                tris.extend((q[0], q[k], q[k + 1]) for k in range(1, len(q) - 1))
             tris = np.array(tris)
             self.a, self.e1, self.e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
         else:
