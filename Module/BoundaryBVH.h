@@ -84,6 +84,47 @@ public:
     }
   }
 
+  // Calls visit(index) for every face whose box, padded as Query pads it
+  // and by r more, holds point x.
+  template <typename Visit>
+  void QueryPoint(const glm::dvec3& x, double r, Visit&& visit) const
+  {
+    if (Nodes.empty())
+    {
+      return;
+    }
+    std::uint32_t stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0)
+    {
+      const Node& n = Nodes[stack[--top]];
+      bool holds = true;
+      for (int k = 0; k < 3 && holds; ++k)
+      {
+        const double pad = WalkTolerances<double>::BoxPad * (n.Hi[k] - n.Lo[k]) + r;
+        holds = x[k] >= n.Lo[k] - pad && x[k] <= n.Hi[k] + pad;
+      }
+      if (!holds)
+      {
+        continue;
+      }
+      if (n.Count > 0)
+      {
+        for (std::uint32_t i = n.First; i < n.First + n.Count; ++i)
+        {
+          visit(Faces[i]);
+        }
+      }
+      else if (top + 2 <= 128)
+      {
+        const std::uint32_t self = static_cast<std::uint32_t>(&n - Nodes.data());
+        stack[top++] = self + 1;
+        stack[top++] = n.First;
+      }
+    }
+  }
+
 private:
   static bool HitsBox(const Node& n, const glm::dvec3& o, const glm::dvec3& v, const glm::dvec3& inv)
   {

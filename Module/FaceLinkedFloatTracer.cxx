@@ -4,6 +4,7 @@
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
+#include <glm/vector_relational.hpp>
 
 #include <cmath>
 #include <limits>
@@ -96,6 +97,44 @@ public:
         miss = t0 > t1;
       }
       if (miss)
+      {
+        continue;
+      }
+      const int count = static_cast<int>(n.Count), first = static_cast<int>(n.First);
+      if (count == 0)
+      {
+        if (top + 2 <= 64)
+        {
+          const int self = static_cast<int>(&n - G.BVHNodes.data());
+          stack[top++] = first;
+          stack[top++] = self + 1;
+        }
+        continue;
+      }
+      for (int i = first; i < first + count; ++i)
+      {
+        visit(G.BVHFaces[static_cast<std::size_t>(i)]);
+      }
+    }
+  }
+  // The boundary faces whose float box, padded as above and by r more,
+  // holds point x (the shader's NearEntryFaces).
+  template <typename Visit>
+  void QueryPoint(const glm::vec3& x, float r, Visit&& visit) const
+  {
+    if (G.BVHNodes.empty())
+    {
+      return;
+    }
+    int stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0)
+    {
+      const GPUBVHNode& n = G.BVHNodes[static_cast<std::size_t>(stack[--top])];
+      const glm::vec3 lo(n.LoX, n.LoY, n.LoZ), hi(n.HiX, n.HiY, n.HiZ);
+      const glm::vec3 pad = WalkTolerances<float>::BoxPad * (hi - lo) + glm::vec3(1e-6f * Diag + r);
+      if (glm::any(glm::lessThan(x, lo - pad)) || glm::any(glm::greaterThan(x, hi + pad)))
       {
         continue;
       }

@@ -66,6 +66,11 @@ public:
   {
     T.BVH->Query(o, v, visit);
   }
+  template <typename Visit>
+  void QueryPoint(const glm::dvec3& x, double r, Visit&& visit) const
+  {
+    T.BVH->QueryPoint(x, r, visit);
+  }
 
 private:
   const FaceLinkedTracer& T;

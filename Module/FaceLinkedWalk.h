@@ -22,12 +22,30 @@
 //     through a neighbouring face. In the first cell of a run past the
 //     last one, a boundary face crossed at or before the last run's end is
 //     no exit (in float a ray that leaves and re-enters the mesh within Tie
-//     would take that exit again).
+//     would take that exit again). Such a run, begun within Tie of the last
+//     run's end (the ray re-enters where it left, at an edge), only
+//     touches the mesh when its first cell is convex, the midpoint of its
+//     first segment lies outside the cell's planes, beyond Tie (the planes
+//     of a non-convex cell do not bound it), and the segment is longer than
+//     StepBackSlack of its exit face's size: the run ends at its entry (the
+//     entry test of the edge's other face can pass by rounding where the
+//     last exit was found by a plane).
 //     In a mesh whose parts overlap without
 //     sharing faces (PartsOverlap) a walk also starts at entries inside the
 //     last one and keeps only what lies past its end, so that each point
 //     is drawn once (the union). A walk that only touches the mesh (it ends
 //     within Tie of its entry) does not count as one.
+//   Re-entry at a concave boundary edge (NearReentry). A run that leaves
+//     the mesh through boundary face X within EdgeSlack of an edge of X
+//     (twice FanNonPlanarity of its size plus the Tie length, as below) goes
+//     on at once, at the same t, through boundary face G when: the exit
+//     point lies within G's EdgeSlack of an edge of G, the ray heads into
+//     G's cell there, and G's vertex mean lies outside X (X and G meet
+//     concavely, so the ray leaves and re-enters through the edge). Such a
+//     ray passes the edge within rounding: in float the exit found by X's
+//     plane and the entry test of G's triangles can disagree on its side,
+//     and the watertight entries alone would then lose the rest of the
+//     chord. A run so begun skips boundary exits as a run past the last one.
 //   Exit of a cell. The candidates are the cell's faces but the one the ray
 //     entered by: a planar face whose plane the ray leaves through (it runs
 //     against the plane's normal towards the cell), at its plane crossing; a
@@ -128,6 +146,7 @@ struct WalkCounters
   std::int64_t Nudges = 0;
   std::int64_t Bounces = 0; ///< steps back out of a cell the ray only touched
   std::int64_t LeftAtBoundaryEdge = 0; ///< runs ended stuck on a boundary edge
+  std::int64_t Reentries = 0; ///< runs begun at a concave boundary edge (NearReentry)
   std::int64_t FanTests = 0;
 };
 
@@ -363,6 +382,47 @@ Real FanScalar(const View& view, FaceId f, const FanCrossing<Real>& x, Value&& v
   return x.Weights[0] * mean + x.Weights[1] * value(x.Vertex) + x.Weights[2] * value(k1);
 }
 
+/// The polygon edge of face f nearest to x (k: the edge from vertex k to
+/// the next) and its distance (DistanceToPolygonEdges, with the edge).
+template <typename Real, typename View>
+std::int64_t NearestPolygonEdge(const View& view, FaceId f, const Vec3<Real>& x, Real& distance)
+{
+  const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
+  distance = std::numeric_limits<Real>::max();
+  std::int64_t nearest = b;
+  for (std::int64_t k = b; k < e; ++k)
+  {
+    const Vec3<Real> p = view.VertexPoint(k), q = view.VertexPoint(k + 1 < e ? k + 1 : b);
+    const Vec3<Real> pq = q - p;
+    const Real len2 = glm::dot(pq, pq);
+    const Real s = len2 > Real(0) ? std::clamp(glm::dot(x - p, pq) / len2, Real(0), Real(1)) : Real(0);
+    const Real d = glm::length(x - (p + s * pq));
+    if (d < distance)
+    {
+      distance = d;
+      nearest = k;
+    }
+  }
+  return nearest;
+}
+
+/// The normal of boundary face f towards its cell, near its edge k: a
+/// planar face's plane normal; a fanned face's (a GPU record keeps no
+/// plane for it) that of the fan triangle (centre, k, k + 1), oriented as
+/// FindEntries crosses it (unnormalized).
+template <typename Real, typename View>
+Vec3<Real> InwardNormalNear(const View& view, FaceId f, std::int64_t k)
+{
+  if (!view.IsFanned(f))
+  {
+    return Vec3<Real>(view.PlaneTowards(f, Side::Front));
+  }
+  const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
+  const Vec3<Real> c = view.FanCentre(f);
+  const Vec3<Real> n = glm::cross(view.VertexPoint(k) - c, view.VertexPoint(k + 1 < e ? k + 1 : b) - c);
+  return view.WindingAlongNormal(f) ? n : -n;
+}
+
 /// An entry of the ray into the mesh.
 template <typename Real>
 struct Entry
@@ -449,19 +509,33 @@ public:
     FindEntries(S, O, V, entries, Counters);
     Real tEnd = -std::numeric_limits<Real>::max();
     Real lastEntry = -std::numeric_limits<Real>::max();
-    for (const Entry<Real>& e : entries)
+    std::size_t next = 0;
+    Entry<Real> reentry{ 0, NoFace }; // a run to begin at once (NearReentry)
+    for (;;)
     {
+      Entry<Real> e = reentry;
+      const bool resumed = reentry.Face != NoFace;
+      reentry.Face = NoFace;
+      if (!resumed)
+      {
+        if (next == entries.size())
+        {
+          break;
+        }
+        e = entries[next++];
+      }
       if (e.T > tMax)
       {
         break;
       }
-      const bool inside = e.T < tEnd - Tolerance;
-      if (e.T <= lastEntry + Tolerance || (inside && !S.PartsOverlap()))
+      const bool inside = !resumed && e.T < tEnd - Tolerance;
+      if (!resumed && (e.T <= lastEntry + Tolerance || (inside && !S.PartsOverlap())))
       {
         continue; // the same entry through a neighbouring face, or one the last walk covered
       }
       Real runEnd = e.T;
       SkipBoundaryUntil = inside ? -std::numeric_limits<Real>::max() : tEnd;
+      CheckFirstSegment = !inside && e.T <= tEnd + Tolerance;
       // Inside the last walk (overlapping parts): only what lies past it.
       const TraceStatus st = Walk(e.Face, e.T, std::max(tMin, inside ? tEnd : tMin), tMax, runEnd, out);
       if (st != TraceStatus::Ok)
@@ -478,8 +552,67 @@ public:
       {
         break;
       }
+      if (EndFace != NoFace && !S.PartsOverlap())
+      {
+        reentry = { runEnd, NearReentry(EndFace, runEnd) };
+      }
     }
     return TraceStatus::Ok;
+  }
+
+  /// The length within which a point lies on an edge of face f: twice
+  /// FanNonPlanarity of its size (how far a face kept planar departs from
+  /// its polygon) plus the Tie length.
+  Real EdgeSlack(FaceId f) const
+  {
+    return Real(2 * FanNonPlanarity) * FaceSize<Real>(S, f) + Tolerance * glm::length(V);
+  }
+
+  /// The boundary face through which a run that left the mesh through
+  /// boundary face x at t re-enters it at once, NoFace if none (see the
+  /// file comment: re-entry at a concave boundary edge); the lowest id
+  /// where several qualify.
+  FaceId NearReentry(FaceId x, Real t) const
+  {
+    const V3 p = O + t * V;
+    Real dx;
+    const std::int64_t kx = NearestPolygonEdge(S, x, p, dx);
+    if (dx > EdgeSlack(x))
+    {
+      return NoFace;
+    }
+    const V3 nx = InwardNormalNear<Real>(S, x, kx);
+    FaceId best = NoFace;
+    S.QueryPoint(p, EdgeSlack(x),
+      [&](FaceId g)
+      {
+        if (g == x || (best != NoFace && g > best))
+        {
+          return;
+        }
+        Real dg;
+        const std::int64_t kg = NearestPolygonEdge(S, g, p, dg);
+        if (dg > EdgeSlack(g) || !(glm::dot(InwardNormalNear<Real>(S, g, kg), V) > Real(0)))
+        {
+          return;
+        }
+        const std::int64_t b = S.VertexBegin(g), e = S.VertexEnd(g);
+        V3 mean(0);
+        for (std::int64_t k = b; k < e; ++k)
+        {
+          mean += S.VertexPoint(k);
+        }
+        mean /= Real(e - b);
+        if (glm::dot(nx, mean - p) < Real(0))
+        {
+          best = g;
+        }
+      });
+    if (best != NoFace && Counters)
+    {
+      ++Counters->Reentries;
+    }
+    return best;
   }
 
   /// One run from a boundary entry; segments clipped to [tLow, tMax].
@@ -488,6 +621,7 @@ public:
     FaceId entryFace = startFace;
     Side entrySide = Side::Front;
     Real t = tStart;
+    EndFace = NoFace;
     FaceId zero[ZeroStepMemory];
     std::fill(zero, zero + ZeroStepMemory, NoFace);
     int zeroSteps = 0;
@@ -551,6 +685,17 @@ public:
                                                   : ConvexExit(t, cellFanned, steppedBack);
       const bool bounce = exit == nullptr;
       bounced = bounce;
+      const bool firstChecked = CheckFirstSegment;
+      CheckFirstSegment = false;
+      // A run begun where the last one ended, at an edge: a first segment
+      // outside the cell means the ray only touches the mesh here.
+      if (firstChecked && !bounce && !S.CellIsNonConvex(entryFace, entrySide) && exit->T > t + Tolerance &&
+        exit->T - t > Real(Tol::StepBackSlack) * FaceSize<Real>(S, exit->Face) / glm::length(V) &&
+        !InsidePlanes(entryFace, entrySide, O + Real(0.5) * (t + exit->T) * V))
+      {
+        tEnd = t;
+        return TraceStatus::Ok;
+      }
       if (bounce)
       {
         // No face to leave by: the ray only touches this cell (passes a
@@ -675,6 +820,7 @@ public:
       tEnd = tExit;
       if (S.IsBoundary(exit->Face) || tExit >= tMax)
       {
+        EndFace = S.IsBoundary(exit->Face) && tExit < tMax ? exit->Face : NoFace;
         return TraceStatus::Ok;
       }
       // Continue in the cell on the other side of the exit face.
@@ -934,6 +1080,12 @@ private:
   /// (the end of the last run) are not exits: in float a ray that leaves
   /// the mesh and re-enters it within Tie would take its last exit again.
   Real SkipBoundaryUntil = -std::numeric_limits<Real>::max();
+  /// The run begins within Tie of the last run's end: its first segment
+  /// must lie inside its cell (see the file comment).
+  bool CheckFirstSegment = false;
+  /// The boundary face the last run left the mesh through (NoFace where it
+  /// ended otherwise).
+  FaceId EndFace = NoFace;
   std::int64_t Crossings = 0;
   std::vector<Candidate<Real>> Candidates;
 };

@@ -44,6 +44,85 @@ float FanEntryAfter(uint f, int direction, float tMin, float prevT, uint prevFac
   return best;
 }
 
+// Twice FanNonPlanarity of face f's size plus the Tie length: how near an
+// edge of f a point lies on it (Walker::EdgeSlack).
+float EdgeSlack(uint f, vec3 v, float tol)
+{
+  return 2.0 * FL_FAN_NON_PLANARITY * FaceSize(f) + tol * length(v);
+}
+
+// The boundary face through which a run that left the mesh through boundary
+// face x at t re-enters it at once (Walker::NearReentry: a concave boundary
+// edge passed within rounding), NoFace if none; the lowest id among several.
+// The faces near the point come from the BVH, each box padded by x's slack.
+uint NearReentry(vec3 o, vec3 v, uint x, float t, float tol)
+{
+  vec3 p = o + t * v;
+  float dx;
+  uint kx = NearestPolygonEdge(x, p, dx);
+  float slack = EdgeSlack(x, v, tol);
+  if (dx > slack)
+  {
+    return NoFace;
+  }
+  vec3 nx = InwardNormalNear(x, kx);
+  uint best = NoFace;
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0 && !OverBudget())
+  {
+    ++gLoopIterations;
+    int node = stack[--top];
+    vec4 lo = texelFetch(uBVHNodes, 2 * node);
+    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
+    vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal + slack);
+    if (any(lessThan(p, lo.xyz - pad)) || any(greaterThan(p, hi.xyz + pad)))
+    {
+      continue;
+    }
+    int count = int(hi.w), first = int(lo.w);
+    if (count == 0)
+    {
+      if (top + 2 <= 64)
+      {
+        stack[top++] = first;    // right child
+        stack[top++] = node + 1; // left child
+      }
+      continue;
+    }
+    for (int i = first; i < first + count; ++i)
+    {
+      ++gLoopIterations;
+      uint g = texelFetch(uBVHFaces, i).x;
+      if (g == x || (best != NoFace && g > best))
+      {
+        continue;
+      }
+      float dg;
+      uint kg = NearestPolygonEdge(g, p, dg);
+      if (dg > EdgeSlack(g, v, tol) || !(dot(InwardNormalNear(g, kg), v) > 0.0))
+      {
+        continue;
+      }
+      // g's vertex mean outside x: the two meet concavely.
+      uint b = VertexBegin(g), e = VertexEnd(g);
+      vec3 mean = vec3(0.0);
+      for (uint k = b; k < e; ++k)
+      {
+        ++gLoopIterations;
+        mean += VertexPoint(k);
+      }
+      mean /= float(e - b);
+      if (dot(nx, mean - p) < 0.0)
+      {
+        best = g;
+      }
+    }
+  }
+  return best;
+}
+
 // The entry (t, face) after (prevT, prevFace) in (t, face) order, with
 // t >= tMin: the next boundary face the line o + t v enters through.
 void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float entryT, out uint entryFace)

@@ -45,6 +45,45 @@ float DistanceToPolygonEdges(uint f, vec3 x)
   return best;
 }
 
+// The polygon edge of face f nearest to x (k: from vertex k to the next)
+// and its distance (walk::NearestPolygonEdge).
+uint NearestPolygonEdge(uint f, vec3 x, out float distance)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  distance = Infinity;
+  uint nearest = b;
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    vec3 p = VertexPoint(k), q = VertexPoint(k + 1u < e ? k + 1u : b);
+    vec3 pq = q - p;
+    float len2 = dot(pq, pq);
+    float s = len2 > 0.0 ? clamp(dot(x - p, pq) / len2, 0.0, 1.0) : 0.0;
+    float d = length(x - (p + s * pq));
+    if (d < distance)
+    {
+      distance = d;
+      nearest = k;
+    }
+  }
+  return nearest;
+}
+
+// The normal of boundary face f towards its cell near its edge k
+// (walk::InwardNormalNear): a planar face's plane normal, a fanned face's
+// fan triangle (centre, k, k + 1) as the entries cross it.
+vec3 InwardNormalNear(uint f, uint k)
+{
+  if (!IsFanned(f))
+  {
+    return PlaneTowards(f, true).xyz;
+  }
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 c = FanCentre(f);
+  vec3 n = cross(VertexPoint(k) - c, VertexPoint(k + 1u < e ? k + 1u : b) - c);
+  return WindingAlongNormal(f) ? n : -n;
+}
+
 // Distance from x to planar face f measured in its plane (normal n): 0 when
 // the projection of x lies inside or on the polygon (even-odd rule), else
 // the distance to the nearest edge.

@@ -129,6 +129,8 @@ void main()
   uint prevFace = NoFace;
   int crossings = 0;
   bool complete = true;
+  uint reentryFace = NoFace; // a run to begin at once (NearReentry)
+  float reentryT = 0.0;
   // The entries in (t, face) order (Walker::Trace): a walk from each entry
   // at or past the end of the last (or, where parts overlap, inside it too,
   // keeping only what lies past its end).
@@ -140,22 +142,28 @@ void main()
       complete = false;
       break;
     }
-    float entryT;
-    uint entryFace;
-    NextEntry(o, v, uPartsOverlap == 1 ? -Infinity : tEnd - tol, prevT, prevFace, entryT, entryFace);
-    if (entryFace == NoFace || entryT > tFar)
+    float entryT = reentryT;
+    uint entryFace = reentryFace;
+    bool resumed = reentryFace != NoFace, inside = false;
+    reentryFace = NoFace;
+    if (!resumed)
     {
-      break;
-    }
-    prevT = entryT;
-    prevFace = entryFace;
-    bool inside = entryT < tEnd - tol;
-    if (entryT <= lastEntry + tol || (inside && uPartsOverlap == 0))
-    {
-      continue; // the same entry through a neighbouring face, or one the last walk covered
+      NextEntry(o, v, uPartsOverlap == 1 ? -Infinity : tEnd - tol, prevT, prevFace, entryT, entryFace);
+      if (entryFace == NoFace || entryT > tFar)
+      {
+        break;
+      }
+      prevT = entryT;
+      prevFace = entryFace;
+      inside = entryT < tEnd - tol;
+      if (entryT <= lastEntry + tol || (inside && uPartsOverlap == 0))
+      {
+        continue; // the same entry through a neighbouring face, or one the last walk covered
+      }
     }
     float runEnd = entryT;
     gSkipBoundaryUntil = inside ? -Infinity : tEnd;
+    gCheckFirstSegment = !inside && entryT <= tEnd + tol;
     if (!Walk(o, v, lenScale, entryFace, entryT, max(tNear, inside ? tEnd : tNear), tFar, tol,
           crossings, runEnd, acc))
     {
@@ -171,6 +179,11 @@ void main()
     if (tEnd >= tFar || acc.a >= FL_TERMINATION_ALPHA)
     {
       break;
+    }
+    if (gEndFace != NoFace && uPartsOverlap == 0)
+    {
+      reentryFace = NearReentry(o, v, gEndFace, runEnd, tol);
+      reentryT = runEnd;
     }
   }
   // Rays the walk could not complete are magenta, never silently black;

@@ -54,6 +54,12 @@ bool Exit(uint f, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool 
 // In a run's first cell, boundary faces crossed at or before this t (the
 // end of the last run) are not exits (Walker::SkipBoundaryUntil).
 float gSkipBoundaryUntil = -Infinity;
+// The run begins within tol of the last run's end: its first segment must
+// lie inside its cell (Walker::CheckFirstSegment).
+bool gCheckFirstSegment = false;
+// The boundary face the last run left the mesh through (NoFace where it
+// ended otherwise: at tHigh, opaque, only touching, on a boundary edge).
+uint gEndFace = NoFace;
 
 bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
   inout uint f, inout bool side, inout int phase, inout int visits, out Candidate c, out bool valid)
@@ -365,6 +371,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
   uint entryFace = startFace;
   bool entrySide = true;
   float t = tStart;
+  gEndFace = NoFace;
   // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced.
   uint zero[FL_ZERO_STEP_MEMORY];
   for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
@@ -436,6 +443,17 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
     }
     bool bounce = !haveExit;
     bounced = bounce;
+    bool firstChecked = gCheckFirstSegment;
+    gCheckFirstSegment = false;
+    // A run begun where the last one ended, at an edge: a first segment
+    // outside the cell means the ray only touches the mesh here.
+    if (firstChecked && !bounce && !CellIsNonConvex(entryFace, entrySide) && exit.T > t + tol &&
+      exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
+      !InsidePlanes(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, tol * length(v)))
+    {
+      tEnd = t;
+      return true;
+    }
     if (bounce)
     {
       // The ray only touches this cell: entered from outside, the run ends;
@@ -549,6 +567,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
     tEnd = tExit;
     if (IsBoundary(exit.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
     {
+      gEndFace = IsBoundary(exit.Face) && tExit < tHigh ? exit.Face : NoFace;
       return true;
     }
     gSkipBoundaryUntil = -Infinity; // the first cell only

@@ -18,6 +18,7 @@ import facelinked
 import facelinked_meshes as M
 from facelinked import scene
 import fltest
+from vtkmodules.util.numpy_support import vtk_to_numpy
 from fltest import CellWinding, SurfaceChords, box_chord, build, diagonal, trace, tracer_for
 
 
@@ -290,6 +291,59 @@ def test_nonconvex_mesh_reentry():
     assert found > 0, "no ray re-entered the U: the test mesh is not concave"
 
 
+def test_rays_through_a_concave_boundary_edge():
+    """Rays exactly through the U-block's inner (concave) edges, from the
+    inside of an arm to the inside of the base: they leave the mesh and
+    re-enter it at the edge, or pass inside; rounding decides which. The
+    mesh is turned and moved so that no coordinate is exact. Every chord
+    must match the triangulated boundary's, in both precisions. (Planar
+    faces: the walk's tie rule already takes the interior face here; the
+    warped meshes' edges below are the harder case.)"""
+    grid = M.concave_block()
+    rng = np.random.default_rng(31)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    shift = np.array([0.37, -1.91, 2.53])
+    pts = vtk_to_numpy(grid.GetPoints().GetData())
+    pts[:] = pts @ q.T + shift
+    grid.GetPoints().Modified()
+    out = build(grid)[0].GetOutput()
+    diag = diagonal(out)
+    oracle = SurfaceChords(out)
+    n = 2000
+    # The inner edges x = 1 and x = 4 at z = 1, y in (0, 2), before turning;
+    # directions from the arm (x < 1, z > 1) down into the base, mirrored for
+    # the other arm.
+    y = rng.uniform(0.05, 1.95, n)
+    left = rng.random(n) < 0.5
+    edge = np.stack([np.where(left, 1.0, 4.0), y, np.ones(n)], axis=1)
+    theta = rng.uniform(0.05, math.pi / 2 - 0.05, n)
+    d = np.stack([np.where(left, 1.0, -1.0) * np.cos(theta), rng.uniform(-0.3, 0.3, n), -np.sin(theta)], axis=1)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    # A ray exactly through the edge has an odd number of distinct surface
+    # hits; its chord is that of the ray moved by 1e-10 of the diagonal
+    # into the solid's corner (x < 1 and z < 1 at the left edge), which
+    # passes inside, off by no more than the move over the sine of the
+    # ray's angle to the walls.
+    into = np.stack([np.where(left, -1.0, 1.0), np.zeros(n), -np.ones(n)], axis=1) / math.sqrt(2)
+    edge, d, into = edge @ q.T + shift, d @ q.T, into @ q.T
+    o = edge - 2 * diag * d
+    exact = oracle.chords(o + 1e-10 * diag * into, d)
+    assert not np.isnan(exact).any()
+    for precision in ("double", "float"):
+        tracer = tracer_for(out)
+        if precision == "float":
+            tracer.SetPrecisionToFloat()
+        err = []
+        for i in range(n):
+            count, _, segs = trace(tracer, o[i], d[i])
+            assert count > 0, (precision, i)
+            err.append(abs((segs[:, 1] - segs[:, 0]).sum() - exact[i]) / diag)
+        err = np.array(err)
+        print(f"{precision}: {n} rays through concave edges, chord error / diagonal: "
+              f"max {err.max():.1e}, lost (> 1 %) {(err > 0.01).sum()}")
+        assert err.max() < (1e-8 if precision == "double" else 1e-4), precision
+
+
 # --- the GPU walk's float twin against the double tracer (issue 10) -------------
 
 # Measured (issue 10): up to 5 of 150 rays along interior edges of the
@@ -390,6 +444,52 @@ def test_float_twin_against_double(warped_mesh):
         assert e.max() < 1e-3, kind
         assert st["order"] == 0, (kind, st["order"])
         assert st["ends"] < 1e-4, kind
+
+
+# Through-edge rays lost in float on the snappy flange (the test's 20,000,
+# seed 5), measured: a ray leaving a cell through a boundary edge ties a
+# boundary fan with an interior face, takes the interior face (the tie
+# rule), and the fan of the boundary face beyond is missed by rounding, so
+# the ray crosses that cell outside it. Known, open (issue 10).
+KNOWN_FLOAT_LOST = {"snappy": 2}
+
+
+def test_rays_through_boundary_edges(warped_mesh):
+    """20,000 rays through random points of boundary edges, in random
+    directions, on each warped mesh, both precisions: a chord farther than
+    1 % of the diagonal from the brute-force chords of the ray and of the
+    ray moved across itself (by float's or double's tolerance, eight
+    directions; such a ray's exact chord is ill-conditioned) is a lost ray.
+    None may be lost in double; in float only KNOWN_FLOAT_LOST. Before
+    Walker::NearReentry and CheckFirstSegment, squareBend lost 1 of these in
+    double and 4 in float, at a concave boundary edge, where the exit by
+    one face's plane and the entry test of the next face disagree on the
+    ray's side of the edge."""
+    name, grid = warped_mesh
+    diag = diagonal(grid)
+    oracle = SurfaceChords(grid, fans=True)
+    rng = np.random.default_rng(5)
+    eo, ed = fltest.boundary_rays(grid, rng, 20000)[-1][1:]
+    d = rng.normal(size=ed.shape)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    o = eo + 2 * diag * ed - 2 * diag * d
+    exact = oracle.chords(o, d)
+    for precision, delta in (("double", 1e-9), ("float", 1e-5)):
+        tracer = tracer_for(grid)
+        if precision == "float":
+            tracer.SetPrecisionToFloat()
+        traced, _ = fltest.segment_chords(tracer, o, d)
+        assert not np.isnan(traced).any(), (precision, "a ray failed")
+        suspect = np.where(~(np.abs(traced - exact) <= 1e-6 * diag))[0]
+        moved = [oracle.chords(o[suspect], d[suspect])] + [
+            oracle.chords(o[suspect] + delta * diag * m, d[suspect]) for m in perpendiculars(d[suspect])]
+        lo, hi = np.nanmin(moved, axis=0), np.nanmax(moved, axis=0)
+        miss = np.maximum(np.maximum(lo - traced[suspect], traced[suspect] - hi), 0.0) / diag
+        lost = int((miss > 0.01).sum())
+        print(f"{name} {precision}: {len(o)} rays through boundary edges, {len(suspect)} off the "
+              f"exact chord by > 1e-6, {lost} lost")
+        allowed = KNOWN_FLOAT_LOST.get(name, 0) if precision == "float" else 0
+        assert lost <= allowed, (name, precision, lost)
 
 
 def spans(cells, segs):
