@@ -37,6 +37,7 @@ std::string ShaderDefines()
   f("POLYGON_MISS", Tol::PolygonMiss);
   f("NON_CONVEX_BEHIND", Tol::NonConvexBehind);
   f("STEP_BACK_SLACK", Tol::StepBackSlack);
+  f("INSIDE_BOUNDARY", Tol::InsideBoundary);
   f("BOX_PAD", Tol::BoxPad);
   f("TERMINATION_ALPHA", TerminationAlpha);
   i("MAX_SAMPLES_PER_SEGMENT", MaxSamplesPerSegment);

@@ -73,6 +73,12 @@ inline constexpr double TerminationAlpha = 0.999;
 /// this fraction of the exit face's size (a ray through a vertex next to a
 /// sliver face, 1e-5 of a face wide, crosses such a piece). BoxPad: the BVH's boxes are grown by
 /// this fraction of their size (float boxes from double ones).
+/// InsideBoundary: a cell entered by a tie over a boundary face holds its
+/// segment's midpoint when that lies outside none of its boundary faces by
+/// more than InsideBoundary * (diagonal + |origin|): a tenth of Tie, as a
+/// ray that grazes the boundary outside it stays within Tie of it for long
+/// (the snappy flange: 9.7e-7 outside at the midpoint in float, where Tie's
+/// length is 2.2e-6), and rounding of the test is far below either.
 template <typename Real>
 struct WalkTolerances;
 
@@ -84,6 +90,7 @@ struct WalkTolerances<double>
   static constexpr double NonConvexBehind = 0.05;
   static constexpr double StepBackSlack = 1e-4;
   static constexpr double BoxPad = 1e-9;
+  static constexpr double InsideBoundary = 1e-11;
 };
 
 template <>
@@ -94,6 +101,7 @@ struct WalkTolerances<float>
   static constexpr float NonConvexBehind = 0.05f;
   static constexpr float StepBackSlack = 1e-4f;
   static constexpr float BoxPad = 1e-5f;
+  static constexpr float InsideBoundary = 1e-6f;
 };
 
 /// Bounded state of the walk, the same in every precision (the GPU cannot

@@ -67,7 +67,16 @@
 //     candidates within Tie of the nearest are ties, decided by the polygon
 //     that holds the point (a fanned candidate holds it), then an interior
 //     face before a boundary face, then the nearest; failing all, the one
-//     that misses least.
+//     that misses least. The cell entered by an interior face that won
+//     such a tie over a boundary face that holds the point too is only
+//     touched where the midpoint of its segment lies outside one of its
+//     boundary faces that has an edge within the segment's length of it,
+//     beyond InsideBoundary (a planar face's plane, a fanned face's
+//     triangle at its edge nearest the point; near the edge the ray passed,
+//     so that this holds in a non-convex cell too), and the segment is
+//     longer than StepBackSlack of its exit face's size: the ray steps back
+//     as from a cell with no exit (at the boundary edge the ray passed,
+//     rounding can miss the fan beyond it).
 //   Non-convex cells (the builder's flag; NonConvexExit): the nearest
 //     candidate ahead whose polygon holds the hit point (as above); a
 //     candidate up to NonConvexBehind of its face's size
@@ -632,6 +641,9 @@ public:
     FaceId backFace = NoFace;
     Side backSide = Side::Front;
     Real backT = 0;
+    // This cell was entered by an interior face that won a tie over a
+    // boundary face (see the file comment).
+    bool tieEntered = false;
     for (;;)
     {
       if (++Crossings > S.MaxCrossings())
@@ -680,9 +692,21 @@ public:
         }
       }
       // Lines 24-34: the exit face.
+      TieOverBoundary = false;
       const Candidate<Real>* exit = Candidates.empty() ? nullptr
         : S.CellIsNonConvex(entryFace, entrySide) ? NonConvexExit(t)
                                                   : ConvexExit(t, cellFanned, steppedBack);
+      const FaceId chosen = exit != nullptr ? exit->Face : NoFace;
+      const bool tieChosen = TieOverBoundary;
+      // Entered by a tie over a boundary face: a segment outside the
+      // cell's boundary means the ray only touches it; step back.
+      if (tieEntered && exit != nullptr && exit->T > t + Tolerance &&
+        exit->T - t > Real(Tol::StepBackSlack) * FaceSize<Real>(S, exit->Face) / glm::length(V) &&
+        !InsideBoundary(entryFace, entrySide, O + Real(0.5) * (t + exit->T) * V, (exit->T - t) * glm::length(V)))
+      {
+        exit = nullptr;
+      }
+      tieEntered = false;
       const bool bounce = exit == nullptr;
       bounced = bounce;
       const bool firstChecked = CheckFirstSegment;
@@ -823,6 +847,7 @@ public:
         EndFace = S.IsBoundary(exit->Face) && tExit < tMax ? exit->Face : NoFace;
         return TraceStatus::Ok;
       }
+      tieEntered = tieChosen && !bounced && exit->Face == chosen;
       // Continue in the cell on the other side of the exit face.
       entryFace = exit->Face;
       entrySide = Opposite(exit->FaceSide);
@@ -938,7 +963,7 @@ public:
   /// (the ray only touches the cell), unless `stepBack`: the ray came back
   /// into this cell from one it only touched, so it is inside, and the
   /// nearest candidate is the exit (else it would step back and forth).
-  const Candidate<Real>* ConvexExit(Real t, bool cellFanned, bool stepBack) const
+  const Candidate<Real>* ConvexExit(Real t, bool cellFanned, bool stepBack)
   {
     // The nearest candidate and the next nearest: a tie is the second
     // within Tie of the first (the shader's one pass over the cell).
@@ -1013,6 +1038,7 @@ public:
     const Candidate<Real>* best = nullptr;
     bool bestHolds = false, bestInterior = false;
     Real bestMiss = std::numeric_limits<Real>::max();
+    bool boundaryHolds = false;
     for (const Candidate<Real>& c : Candidates)
     {
       if (c.T > minT + Tolerance)
@@ -1021,6 +1047,7 @@ public:
       }
       const bool holds = Holds(c, t, miss);
       const bool interior = !S.IsBoundary(c.Face);
+      boundaryHolds = boundaryHolds || (holds && !interior);
       const bool better = best == nullptr || (holds != bestHolds ? holds
           : holds ? (interior != bestInterior ? interior : c.T < best->T)
                   : (miss != bestMiss ? miss < bestMiss : c.T < best->T));
@@ -1032,7 +1059,48 @@ public:
         bestMiss = miss;
       }
     }
+    TieOverBoundary = best != nullptr && bestHolds && bestInterior && boundaryHolds;
     return best;
+  }
+
+  /// Whether x lies on the cell's side of each of its boundary faces with
+  /// an edge within `radius` of x, within InsideBoundary: a planar face's
+  /// plane; a fanned face's triangle at its polygon edge nearest x.
+  bool InsideBoundary(FaceId entry, Side side, const V3& x, Real radius) const
+  {
+    const Real slack = Real(Tol::InsideBoundary) * (S.Diagonal() + glm::length(O));
+    FaceId f = entry;
+    Side s = side;
+    for (int visits = 0; visits < S.MaxLoop(); ++visits)
+    {
+      if (S.IsBoundary(f))
+      {
+        Real d;
+        const std::int64_t k = NearestPolygonEdge(S, f, x, d);
+        if (d > radius)
+        {
+          S.Next(f, s);
+          if (f == entry)
+          {
+            break;
+          }
+          continue;
+        }
+        const V3 n = glm::normalize(InwardNormalNear<Real>(S, f, k)); // boundary faces face their cell
+        const Real h = S.IsFanned(f) ? glm::dot(n, x - S.VertexPoint(k))
+                                     : glm::dot(n, x) - S.PlaneTowards(f, Side::Front).w;
+        if (h < -slack)
+        {
+          return false;
+        }
+      }
+      S.Next(f, s);
+      if (f == entry)
+      {
+        break;
+      }
+    }
+    return true;
   }
 
   /// A plane crossing is a face crossing only in a convex cell: here the
@@ -1083,6 +1151,9 @@ private:
   /// The run begins within Tie of the last run's end: its first segment
   /// must lie inside its cell (see the file comment).
   bool CheckFirstSegment = false;
+  /// ConvexExit's last choice was an interior face that won a tie over a
+  /// boundary face holding the point too.
+  bool TieOverBoundary = false;
   /// The boundary face the last run left the mesh through (NoFace where it
   /// ended otherwise).
   FaceId EndFace = NoFace;

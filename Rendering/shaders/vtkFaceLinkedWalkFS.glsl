@@ -114,6 +114,10 @@ bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
   return miss <= FL_POLYGON_MISS + tol * length(v) / size;
 }
 
+// ConvexExit's last choice was an interior face that won a tie over a
+// boundary face holding the point too (Walker::TieOverBoundary).
+bool gTieOverBoundary = false;
+
 // Figure 6's nearest plane with the walk's refinements (Walker::ConvexExit);
 // false where no candidate holds its crossing in a cell with a fan.
 bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, Candidate nearest,
@@ -175,7 +179,7 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
   }
   // Ties: the polygon that holds its crossing, then an interior face, then
   // the nearest; failing all, the one that misses least.
-  bool found = false, bestHolds = false, bestInterior = false;
+  bool found = false, bestHolds = false, bestInterior = false, boundaryHolds = false;
   float bestMiss = Infinity;
   f = entryFace; side = entrySide; phase = 0; visits = 0;
   while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
@@ -186,6 +190,7 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
     }
     bool holds = Holds(c, o, v, t, tol, miss);
     bool interior = !IsBoundary(c.Face);
+    boundaryHolds = boundaryHolds || (holds && !interior);
     bool better = !found || (holds != bestHolds ? holds
         : holds ? (interior != bestInterior ? interior : c.T < exit.T)
                 : (miss != bestMiss ? miss < bestMiss : c.T < exit.T));
@@ -198,6 +203,7 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
       bestMiss = miss;
     }
   }
+  gTieOverBoundary = found && bestHolds && bestInterior && boundaryHolds;
   return true;
 }
 
@@ -340,6 +346,36 @@ bool InsidePlanes(uint entry, bool side, vec3 x, float slack)
   return true;
 }
 
+// Whether x lies on the cell's side of each of its boundary faces with an
+// edge within `radius` of x, within slack: a planar face's plane, a fanned
+// face's triangle at its polygon edge nearest x (Walker::InsideBoundary).
+bool InsideBoundary(uint entry, bool side, vec3 x, float radius, float slack)
+{
+  uint f = entry;
+  bool s = side;
+  for (int visits = 0; visits < uMaxLoop; ++visits)
+  {
+    ++gLoopIterations;
+    if (IsBoundary(f))
+    {
+      float d;
+      uint k = NearestPolygonEdge(f, x, d);
+      vec3 n = normalize(InwardNormalNear(f, k)); // boundary faces face their cell
+      float h = IsFanned(f) ? dot(n, x - VertexPoint(k)) : dot(n, x) - PlaneTowards(f, true).w;
+      if (d <= radius && h < -slack)
+      {
+        return false;
+      }
+    }
+    Next(f, s);
+    if (f == entry)
+    {
+      break;
+    }
+  }
+  return true;
+}
+
 // Whether x lies on an edge of a boundary face of the cell on side `side`
 // of face `entry` (Walker::OnBoundaryEdge).
 bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
@@ -380,6 +416,9 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
   }
   int zeroSteps = 0;
   bool bounced = false; // the last cell had no exit: the ray steps back
+  // This cell was entered by an interior face that won a tie over a
+  // boundary face (Walker::Walk).
+  bool tieEntered = false;
   // The face and side by which the previous cell was entered, and when.
   uint backFace = NoFace;
   bool backSide = true;
@@ -429,6 +468,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
     // Lines 24-34: the exit face.
     Candidate exit;
     bool haveExit = false;
+    gTieOverBoundary = false;
     if (count > 0)
     {
       if (CellIsNonConvex(entryFace, entrySide))
@@ -441,6 +481,18 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
         haveExit = ConvexExit(entryFace, entrySide, o, v, t, tol, nearest, tie, cellFanned, steppedBack, exit);
       }
     }
+    uint chosen = haveExit ? exit.Face : NoFace;
+    bool tieChosen = gTieOverBoundary;
+    // Entered by a tie over a boundary face: a segment outside the cell's
+    // boundary means the ray only touches it; step back.
+    if (tieEntered && haveExit && exit.T > t + tol &&
+      exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
+      !InsideBoundary(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, (exit.T - t) * length(v),
+        FL_INSIDE_BOUNDARY * (uDiagonal + length(o))))
+    {
+      haveExit = false;
+    }
+    tieEntered = false;
     bool bounce = !haveExit;
     bounced = bounce;
     bool firstChecked = gCheckFirstSegment;
@@ -571,6 +623,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
       return true;
     }
     gSkipBoundaryUntil = -Infinity; // the first cell only
+    tieEntered = tieChosen && !bounced && exit.Face == chosen;
     // Continue in the cell on the other side of the exit face.
     entryFace = exit.Face;
     entrySide = !exit.Side;

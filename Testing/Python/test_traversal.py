@@ -446,25 +446,19 @@ def test_float_twin_against_double(warped_mesh):
         assert st["ends"] < 1e-4, kind
 
 
-# Through-edge rays lost in float on the snappy flange (the test's 20,000,
-# seed 5), measured: a ray leaving a cell through a boundary edge ties a
-# boundary fan with an interior face, takes the interior face (the tie
-# rule), and the fan of the boundary face beyond is missed by rounding, so
-# the ray crosses that cell outside it. Known, open (issue 10).
-KNOWN_FLOAT_LOST = {"snappy": 2}
-
-
 def test_rays_through_boundary_edges(warped_mesh):
     """20,000 rays through random points of boundary edges, in random
     directions, on each warped mesh, both precisions: a chord farther than
     1 % of the diagonal from the brute-force chords of the ray and of the
     ray moved across itself (by float's or double's tolerance, eight
     directions; such a ray's exact chord is ill-conditioned) is a lost ray.
-    None may be lost in double; in float only KNOWN_FLOAT_LOST. Before
-    Walker::NearReentry and CheckFirstSegment, squareBend lost 1 of these in
-    double and 4 in float, at a concave boundary edge, where the exit by
-    one face's plane and the entry test of the next face disagree on the
-    ray's side of the edge."""
+    None may be lost, in either precision. Before the walk's concave-edge
+    and tie-entry rules (Walker::NearReentry, CheckFirstSegment,
+    InsideBoundary), squareBend lost 1 of these in double and 4 in float, at
+    a concave boundary edge where the exit by one face's plane and the
+    entry test of the next face disagree on the ray's side of the edge, and
+    the snappy flange 2 in float, where a tie through a boundary edge took
+    the interior face and rounding missed the boundary fan beyond it."""
     name, grid = warped_mesh
     diag = diagonal(grid)
     oracle = SurfaceChords(grid, fans=True)
@@ -488,8 +482,7 @@ def test_rays_through_boundary_edges(warped_mesh):
         lost = int((miss > 0.01).sum())
         print(f"{name} {precision}: {len(o)} rays through boundary edges, {len(suspect)} off the "
               f"exact chord by > 1e-6, {lost} lost")
-        allowed = KNOWN_FLOAT_LOST.get(name, 0) if precision == "float" else 0
-        assert lost <= allowed, (name, precision, lost)
+        assert lost == 0, (name, precision, lost)
 
 
 def spans(cells, segs):
