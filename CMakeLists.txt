@@ -33,6 +33,12 @@ option(FACELINKED_WRAP_PYTHON "Build the Python package 'facelinked'" ON)
 # made. scripts/test.sh turns this on: there Mesa's EGL is installed, so a
 # missing context is a failure, not a reason to skip.
 option(FACELINKED_REQUIRE_EGL "Fail, rather than skip, the GPU tests when no EGL context exists" OFF)
+# Tests that need xvfb-run, pvbatch, mpiexec, the ParaView GUI or ParaView
+# itself are registered only where CMake finds the tool. Elsewhere CMake
+# warns, naming the tests left out; with this option (scripts/test.sh, which
+# installs every tool, turns it on) each missing tool is a failing test
+# instead, so that no test vanishes from the count.
+option(FACELINKED_REQUIRE_TEST_TOOLS "Register a failing test for each test tool CMake does not find" OFF)
 
 include(GNUInstallDirs)
 

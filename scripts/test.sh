@@ -17,10 +17,16 @@ step() { # name, command...
 }
 
 bash "$here/scripts/install-deps.sh" || { echo "dependency installation failed"; exit 1; }
+# Generating baselines turns every image comparison into a pass.
+if [ -n "${FACELINKED_GENERATE_BASELINES:-}" ]; then
+  echo "FACELINKED_GENERATE_BASELINES is set: the test suite does not run while baselines are written"
+  exit 1
+fi
 
 # Reports of an earlier run must not be counted again.
 rm -f "$here"/build/Testing/Python/junit-*.xml "$here"/build*/junit-ctest.xml
-cmake -S "$here" -B "$here/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFACELINKED_REQUIRE_EGL=ON || exit 1
+cmake -S "$here" -B "$here/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFACELINKED_REQUIRE_EGL=ON \
+  -DFACELINKED_REQUIRE_TEST_TOOLS=ON || exit 1
 cmake --build "$here/build" || exit 1
 cmake --install "$here/build" > /dev/null || exit 1
 
@@ -50,33 +56,66 @@ step "ctest under ASan+UBSan (C++ tests)" env ASAN_OPTIONS=detect_leaks=1 \
   ctest --test-dir "$here/build-sanitize" --output-on-failure -j "$jobs" \
   --output-junit "$here/build-sanitize/junit-ctest.xml"
 
-# Individual test counts: the pytest cases (their JUnit reports) and the
-# C++ test executables of both ctest runs (ctest's JUnit reports, without
-# the python.* entries, which are the pytest files).
-read -r n_pass n_fail < <(/usr/bin/python3 - "$here" <<'PY'
-import glob, sys, xml.etree.ElementTree as ET
+# Counts of test cases, apart from the steps: the pytest cases (their JUnit
+# reports) and the other ctest tests (C++ executables, GL, benchmark and
+# ParaView checks) of the main run; a pytest file that crashed or timed out
+# writes no report (or one without its failure) and counts as one failed
+# case; ctest tests that did not run are skipped, not passed. The sanitizer
+# rerun of the C++ tests is counted on its own line.
+read -r n_pass n_fail n_skip s_pass s_fail s_skip < <(/usr/bin/python3 - "$here" <<'PY'
+import os, sys, xml.etree.ElementTree as ET
 root = sys.argv[1]
-ok = bad = 0
-for f in glob.glob(root + "/build/Testing/Python/junit-*.xml"):
-    for s in ET.parse(f).getroot().iter("testsuite"):
-        n, e, fl, sk = (int(s.get(k, 0)) for k in ("tests", "errors", "failures", "skipped"))
-        ok += n - e - fl - sk
-        bad += e + fl
-for f in (root + "/build/junit-ctest.xml", root + "/build-sanitize/junit-ctest.xml"):
+
+
+def ctest_cases(path):
     try:
-        cases = ET.parse(f).getroot().iter("testcase")
+        return list(ET.parse(path).getroot().iter("testcase"))
     except (OSError, ET.ParseError):
+        return None
+
+
+def status(case):
+    s = case.get("status", "")
+    if s in ("notrun", "disabled"):
+        return "skip"
+    return "fail" if s == "fail" or case.find("failure") is not None else "pass"
+
+
+ok = bad = skip = 0
+main = ctest_cases(root + "/build/junit-ctest.xml")
+if main is None:
+    bad += 1  # ctest wrote no report: nothing can be counted
+for case in main or []:
+    name, st = case.get("name", ""), status(case)
+    if not name.startswith("python."):
+        ok, bad, skip = ok + (st == "pass"), bad + (st == "fail"), skip + (st == "skip")
         continue
-    for c in cases:
-        if c.get("name", "").startswith("python."):
-            continue
-        failed = c.get("status") == "fail" or c.find("failure") is not None
-        bad += failed
-        ok += not failed
-print(ok, bad)
+    report = root + "/build/Testing/Python/junit-" + name[len("python."):] + ".xml"
+    reported_failures = 0
+    if os.path.exists(report):
+        try:
+            for s in ET.parse(report).getroot().iter("testsuite"):
+                n, e, fl, sk = (int(s.get(k, 0)) for k in ("tests", "errors", "failures", "skipped"))
+                ok += n - e - fl - sk
+                bad += e + fl
+                skip += sk
+                reported_failures += e + fl
+        except ET.ParseError:
+            pass
+    if st == "fail" and reported_failures == 0:
+        bad += 1  # the file crashed or timed out: its report is missing or silent
+    elif st == "skip" and not os.path.exists(report):
+        skip += 1
+s_ok = s_bad = s_skip = 0
+for case in ctest_cases(root + "/build-sanitize/junit-ctest.xml") or []:
+    st = status(case)
+    s_ok, s_bad, s_skip = s_ok + (st == "pass"), s_bad + (st == "fail"), s_skip + (st == "skip")
+print(ok, bad, skip, s_ok, s_bad, s_skip)
 PY
 )
+skipped() { [ "$1" -gt 0 ] && echo ", $1 skipped"; }
 echo
 echo "steps: $passed passed, $failed failed"
-echo "$n_pass passed, $((n_fail + failed)) failed"
-[ "$failed" -eq 0 ]
+echo "tests: $n_pass passed, $n_fail failed$(skipped "$n_skip")"
+echo "C++ tests under the sanitizers: $s_pass passed, $s_fail failed$(skipped "$s_skip")"
+[ "$failed" -eq 0 ] && [ "$n_fail" -eq 0 ]

@@ -3,6 +3,12 @@
 # the distributed images must match the 1-rank one.
 find_program(FACELINKED_PVBATCH pvbatch)
 find_program(FACELINKED_MPIEXEC mpiexec)
+if (NOT FACELINKED_PVBATCH)
+  facelinked_missing_test_tool(pvbatch "paraview.plugin_np*, paraview.pvserver_np* and paraview.inputs_np* are")
+endif ()
+if (NOT FACELINKED_MPIEXEC)
+  facelinked_missing_test_tool(mpiexec "the paraview.*_np2 and _np4 tests are")
+endif ()
 if (FACELINKED_PVBATCH AND DEFINED FACELINKED_PLUGIN_FILE)
   foreach (np 1 2 4)
     if (np GREATER 1 AND NOT FACELINKED_MPIEXEC)
@@ -37,6 +43,9 @@ endif ()
 
 # The GUI loads the plugin and offers the representation.
 find_program(FACELINKED_PARAVIEW_GUI paraview)
+if (NOT FACELINKED_PARAVIEW_GUI)
+  facelinked_missing_test_tool(paraview-gui "paraview.gui_load is")
+endif ()
 if (FACELINKED_PARAVIEW_GUI AND DEFINED FACELINKED_PLUGIN_FILE)
   add_test(NAME paraview.gui_load
     COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_gui_check.sh" "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}"

@@ -1,6 +1,7 @@
 """Compares a rendered PNG with its baseline: RMSE over RGB in [0, 1] below
 0.01 and fewer than 0.5% of the pixels off by more than 0.1. A missing
-baseline fails. FACELINKED_GENERATE_BASELINES=1 writes it instead."""
+baseline fails. FACELINKED_GENERATE_BASELINES=1 writes it instead (refused
+where CI is set)."""
 
 import os
 import shutil
@@ -21,6 +22,9 @@ def read(path):
 
 def main(image, baseline):
     if os.environ.get("FACELINKED_GENERATE_BASELINES"):
+        if os.environ.get("CI"):
+            print("FACELINKED_GENERATE_BASELINES is refused where CI is set")
+            return 1
         shutil.copyfile(image, baseline)
         return 0
     if not os.path.exists(baseline):

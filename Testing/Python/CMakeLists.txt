@@ -27,6 +27,8 @@ if (FACELINKED_XVFB_RUN)
   set_tests_properties(gl.xvfb_mapper PROPERTIES
     ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data/public"
     TIMEOUT 600)
+else ()
+  facelinked_missing_test_tool(xvfb-run "gl.xvfb_mapper is")
 endif ()
 
 # Reduced versions of the benchmark and of the stability report (the full

@@ -4,7 +4,8 @@ asserted error bounds, and against a regression baseline (vtkTesting, real
 PNGs under Testing/Data/Baseline; a missing baseline fails). The module
 exits with code 125 (ctest's skip) when no EGL OpenGL context exists.
 
-FACELINKED_GENERATE_BASELINES=1 writes the baselines instead of comparing."""
+FACELINKED_GENERATE_BASELINES=1 writes the baselines instead of comparing
+(refused where CI is set)."""
 
 import math
 import os
@@ -187,6 +188,8 @@ def regression(win, name, tmp_path):
     """vtkTesting against Testing/Data/Baseline/gpu_<name>.png."""
     baseline = os.path.join(BASELINES, f"gpu_{name}.png")
     if os.environ.get("FACELINKED_GENERATE_BASELINES"):
+        # Writing a baseline passes the comparison: never on CI.
+        assert not os.environ.get("CI"), "FACELINKED_GENERATE_BASELINES is refused where CI is set"
         from vtkmodules.vtkIOImage import vtkPNGWriter
         from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
         grab = vtkWindowToImageFilter()
