@@ -1,7 +1,8 @@
 """vtkFaceLinkedVolumeMapper on the GPU (Mesa llvmpipe here and in CI, EGL,
 no X server): each scene against the double-precision CPU reference with
-asserted error bounds, and against a regression baseline (vtkTesting, real
-PNGs under Testing/Data/Baseline; a missing baseline fails). The module
+asserted error bounds, and against a regression baseline (real PNGs under
+Testing/Data/Baseline; a missing baseline fails), compared in numpy
+(baseline_difference) and by vtkTesting. The module
 exits with code 125 (ctest's skip) when no EGL OpenGL context exists.
 
 FACELINKED_GENERATE_BASELINES=1 writes the baselines instead of comparing
@@ -184,8 +185,47 @@ def compare(gpu, cpu, ties=False):
     return float(np.sqrt((best ** 2).mean())), float(np.percentile(best_key, 99.9)), float(best_key.max())
 
 
+# A picture matches its baseline with an RMSE below BASELINE_RMSE and at most
+# BASELINE_OFF_SHARE of its pixels off by more than 4/255 in a channel.
+# Measured against the baselines on this machine: RMSE at most 0.0024, no
+# pixel off by more than 4/255. The perturbations that vtkTesting's
+# RegressionTest(0.15) lets pass (it ignores per-channel differences below
+# 105/255, allows a 2-pixel shift and averages 3x3) all fail here
+# (test_baseline_check_catches_perturbations): +64/255 on every channel
+# (RMSE 0.24), opacity times 1.5, 0.6 or 1.1 (5-100 % of pixels off), a
+# 2-pixel shift (1.2-39 % off).
+BASELINE_RMSE = 0.004
+BASELINE_OFF_SHARE = 0.005
+
+
+def read_png(path):
+    """A PNG as an (h, w, 3) float array in [0, 1], row 0 at the bottom."""
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    w, h, _ = r.GetOutput().GetDimensions()
+    return vtk_to_numpy(r.GetOutput().GetPointData().GetScalars()).reshape(h, w, -1)[..., :3] / 255.0
+
+
+def baseline_difference(image, baseline):
+    """(RMSE, share of pixels off by more than 4/255 in some channel); a
+    size mismatch is (inf, 1)."""
+    if image.shape != baseline.shape:
+        return math.inf, 1.0
+    d = np.abs(image - baseline)
+    return float(np.sqrt((d ** 2).mean())), float((d.max(axis=2) > 4.0 / 255.0 + 1e-9).mean())
+
+
+def matches_baseline(image, baseline):
+    rmse, off = baseline_difference(image, baseline)
+    return rmse < BASELINE_RMSE and off <= BASELINE_OFF_SHARE
+
+
 def regression(win, name, tmp_path):
-    """vtkTesting against Testing/Data/Baseline/gpu_<name>.png."""
+    """The window against Testing/Data/Baseline/gpu_<name>.png: in numpy
+    (matches_baseline), then by vtkTesting."""
     baseline = os.path.join(BASELINES, f"gpu_{name}.png")
     if os.environ.get("FACELINKED_GENERATE_BASELINES"):
         # Writing a baseline passes the comparison: never on CI.
@@ -201,6 +241,9 @@ def regression(win, name, tmp_path):
         writer.Write()
         return
     assert os.path.exists(baseline), f"missing baseline {baseline}"
+    rmse, off = baseline_difference(scene.grab_rgb(win), read_png(baseline))
+    print(f"{name} against its baseline: RMSE {rmse:.4f}, {100 * off:.2f} % of pixels off by > 4/255")
+    assert rmse < BASELINE_RMSE and off <= BASELINE_OFF_SHARE, f"{name} differs from its baseline"
     t = vtkTesting()
     for arg in ("-V", baseline, "-T", str(tmp_path)):
         t.AddArgument(arg)
@@ -226,6 +269,50 @@ def test_scene_matches_cpu_reference_and_baseline(name, tmp_path):
     assert (np.abs(gpu - scene.composite_over(np.zeros((H, W, 4)), ren.GetBackground())).max(axis=2)
             > 0.05).sum() > 0.05 * W * H  # the volume is in the picture
     regression(win, name, tmp_path)
+
+
+def scaled_opacity(prop, factor):
+    """Multiplies the property's scalar opacity by factor (clamped to 1);
+    returns a function that restores it."""
+    op = prop.GetScalarOpacity()
+    nodes = []
+    for i in range(op.GetSize()):
+        v = [0.0] * 4
+        op.GetNodeValue(i, v)
+        nodes.append(v)
+    op.RemoveAllPoints()
+    for x, y, m, s in nodes:
+        op.AddPoint(x, min(1.0, y * factor), m, s)
+
+    def restore():
+        op.RemoveAllPoints()
+        for x, y, m, s in nodes:
+            op.AddPoint(x, y, m, s)
+    return restore
+
+
+@pytest.mark.parametrize("name", ["flange_nonconvex_cells", "voronoi_cell", "camera_inside"])
+def test_baseline_check_catches_perturbations(name):
+    """The baseline comparison passes the scene as rendered and fails each
+    perturbation that vtkTesting's RegressionTest(0.15) passes: +64/255 on
+    every channel, the volume's opacity times 1.5, 0.6 or 1.1, and the
+    picture shifted by 2 pixels."""
+    out, prop, ren, array, assoc = SCENES[name]()
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, W, H, array, assoc)
+    baseline = read_png(os.path.join(BASELINES, f"gpu_{name}.png"))
+    image = scene.grab_rgb(win)
+    assert matches_baseline(image, baseline), baseline_difference(image, baseline)
+    perturbed = {"+64/255": np.clip(image + 64.0 / 255.0, 0.0, 1.0),
+                 "shifted 2 pixels": np.roll(image, 2, axis=1)}
+    for factor in (1.5, 0.6, 1.1):
+        restore = scaled_opacity(prop, factor)
+        win.Render()
+        perturbed[f"opacity x {factor}"] = scene.grab_rgb(win)
+        restore()
+    for what, picture in perturbed.items():
+        rmse, off = baseline_difference(picture, baseline)
+        print(f"{name}, {what}: RMSE {rmse:.4f}, {100 * off:.1f} % of pixels off by > 4/255")
+        assert not matches_baseline(picture, baseline), (name, what)
 
 
 def test_opaque_geometry_stops_rays(tmp_path):
