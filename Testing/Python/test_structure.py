@@ -25,7 +25,7 @@ from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter
 
 import facelinked
 import facelinked_meshes as M
-from fltest import build, trace, tracer_for
+from fltest import SurfaceChords, build, trace, tracer_for
 from facelinked import scene
 
 FACES_OF = {
@@ -114,13 +114,20 @@ def test_single_cell(cell_type):
     assert np.allclose(np.linalg.norm(a["planes"][:, :3], axis=1), 1.0)
     assert np.all(centroid_side(out, a) > 0)  # planes face their cell
     loops_visit_their_cells(a)
-    # A ray through the cell centre along x crosses exactly this cell, and
-    # its length matches the cell's extent along that line (convex cell).
+    # A ray through the cell's vertex mean along x crosses exactly this
+    # cell, and its length matches the cell's extent along that line (convex
+    # cell), as the brute-force intersection of VTK's triangulated boundary
+    # gives it. (The bounding box's centre can lie on the boundary: a
+    # tetrahedron's does.)
     tr = tracer_for(out)
     b = out.GetBounds()
-    c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
-    n_seg, ids, segs = trace(tr, [b[0] - 1, c[1], c[2]], [1, 0, 0])
+    c = np.array([grid.GetPoint(i) for i in range(grid.GetNumberOfPoints())]).mean(axis=0)
+    origin = [b[0] - 1, c[1], c[2]]
+    n_seg, ids, segs = trace(tr, origin, [1, 0, 0])
     assert n_seg == 1 and ids[0] == 0 and segs[0, 1] > segs[0, 0]
+    exact = SurfaceChords(out).chord(np.array(origin), np.array([1.0, 0.0, 0.0]))
+    assert exact is not None and abs((segs[0, 1] - segs[0, 0]) - exact) < 1e-12 * (b[1] - b[0]), \
+        (segs[0], exact)
 
 
 def test_hex_block_counts_and_orientation():
