@@ -805,8 +805,12 @@ def test_loop_budget_gives_up_rays_instead_of_wrong_pixels():
     w, h = 48, 36
     gpu, mapper, _ = scene.gpu_image(out, ren, prop, w, h, "pscalar", "point", step, window=win,
                                      interpolation="meanvalue", integration="sampled")
-    if mapper.GetLoopBudget() == 0:
-        pytest.skip("the loop budget applies to llvmpipe only (this driver has none)")
+    # Decided by the driver's own name, not by the mapper under test: on
+    # llvmpipe the mapper must apply a budget.
+    renderer = [l for l in win.ReportCapabilities().splitlines() if "renderer string" in l]
+    if not any("llvmpipe" in l for l in renderer):
+        pytest.skip(f"the loop budget applies to llvmpipe only, not {renderer}")
+    assert mapper.GetLoopBudget() > 0, "llvmpipe, but the mapper applies no loop budget"
     magenta = (gpu[..., 0] > 0.99) & (gpu[..., 1] < 0.01) & (gpu[..., 2] > 0.99)
     print(f"{mapper.GetNumberOfIncompleteRays()} rays given up of {w * h}")
     assert mapper.GetNumberOfIncompleteRays() == magenta.sum() > 0
