@@ -50,6 +50,7 @@ against RMSE, both sizes).
 
 import argparse
 import csv
+import hashlib
 import math
 import os
 import statistics
@@ -208,6 +209,23 @@ def time_mapper(mapper, grid, prop, ren, size, frames, cap):
     return (statistics.median(times) if times else None), times, image, warm, stats
 
 
+def build_stamp():
+    """A short hash of the FaceLinked libraries this process loaded (from
+    /proc/self/maps): a cached reference is only reused by the build that
+    computed it, never by a later one whose reference may differ."""
+    paths = set()
+    with open("/proc/self/maps") as maps:
+        for line in maps:
+            path = line.split()[-1] if len(line.split()) >= 6 else ""
+            if "FaceLinked" in os.path.basename(path):
+                paths.add(path)
+    h = hashlib.sha1()
+    for path in sorted(paths):
+        with open(path, "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()[:12]
+
+
 def converged_reference(grid, ren, prop, size, array, tolerance, cache_key, cache):
     """The converged CPU reference: mean value sampling, the step halved from
     diagonal/250 (at most to diagonal/4000) until a halving changes the
@@ -215,8 +233,9 @@ def converged_reference(grid, ren, prop, size, array, tolerance, cache_key, cach
     max over RGBA. (A few pixels whose rays pass through cells where mean
     value coordinates are steep keep changing by ~2e-3 at every halving on
     the flange, while the RMSE change stays ~1e-5: the max alone never
-    converges.) Returns (RGBA, info dict); cached on disk."""
-    path = os.path.join(cache, f"reference_{cache_key}_{size}.npz")
+    converges.) Returns (RGBA, info dict); cached on disk for this build
+    (build_stamp)."""
+    path = os.path.join(cache, f"reference_{cache_key}_{size}_{build_stamp()}.npz")
     keys = ("step_factor", "rmse_change", "p999_change", "max_change", "seconds")
     if os.path.exists(path):
         data = np.load(path)
