@@ -649,6 +649,68 @@ def test_clipping_planes():
     assert (rgba[..., 3] > 0.05).sum() > 100  # part of the box remains
 
 
+# --- closed forms on the GPU picture itself (issue 14) ------------------------
+
+# Constant transfer functions on the box [0, 2]^3: each pixel's alpha is
+# 1 - (1 - a)^(L / unit) for the exact chord L of its ray (fltest.box_chord,
+# from the camera's parameters, not VTK's matrices), its colour alpha * rgb
+# over the background. No CPU reference is involved. Measured worst pixel
+# 1.42/255 in every case (8-bit output alone allows 0.5/255; the rest is the
+# tabulated transfer function and float32), so the bound is 2/255.
+CLOSED_FORM_MAX = 2.0 / 255.0
+CLOSED_FORM_CASES = {
+    # name: (camera position, focal point, parallel, clipping plane (origin, normal) or None)
+    "perspective": ((5.0, -4.0, 3.0), (1.0, 1.0, 1.0), False, None),
+    "parallel": ((5.0, -4.0, 3.0), (1.0, 1.0, 1.0), True, None),
+    "camera inside": ((0.7, 0.4, 1.3), (2.0, 1.8, 0.9), False, None),
+    "clipped": ((5.0, -4.0, 3.0), (1.0, 1.0, 1.0), False, ((1.2, 1.0, 1.0), (1.0, 0.0, 0.0))),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CLOSED_FORM_CASES))
+@pytest.mark.parametrize("assoc", ["point", "cell"])
+def test_gpu_box_against_closed_form(case, assoc):
+    from vtkmodules.vtkCommonDataModel import vtkPlane
+    from test_reference_render import camera_rays, constant_property
+    from fltest import box_chord
+    position, focal, parallel, clip = CLOSED_FORM_CASES[case]
+    out = build(M.hex_block(2, 2, 2))[0].GetOutput()  # the box [0, 2]^3
+    a, rgb, unit = 0.3, np.array([1.0, 0.5, 0.25]), 0.5
+    prop = constant_property(a, tuple(rgb), unit)
+    ren = camera(vtkRenderer(), position, focal, parallel=parallel, scale=1.6, clip=(0.01, 50.0))
+    ren.SetBackground(0.1, 0.2, 0.3)
+    w, h = 64, 48
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    volume = vtkVolume()
+    volume.SetProperty(prop)
+    lo = (0.0, 0.0, 0.0)
+    if clip is not None:
+        plane = vtkPlane()
+        plane.SetOrigin(*clip[0])
+        plane.SetNormal(*clip[1])
+        lo = (clip[0][0], 0.0, 0.0)  # keep x >= 1.2
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, w, h, "pscalar" if assoc == "point" else "cscalar",
+                                       assoc, volume=volume, window=win)
+    if clip is not None:
+        mapper.AddClippingPlane(plane)
+        win.Render()
+        gpu = scene.grab_rgb(win)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    background = np.array(ren.GetBackground())
+    expect = np.empty((h, w, 3))
+    for j in range(h):
+        for i in range(w):
+            L = box_chord(origins[j, i], dirs[j, i], lo, (2, 2, 2)) or 0.0
+            alpha = 1.0 - (1.0 - a) ** (L / unit)
+            expect[j, i] = alpha * rgb + (1.0 - alpha) * background
+    err = np.abs(gpu - expect).max(axis=2)
+    print(f"{case}, {assoc}: worst pixel {err.max() * 255:.2f}/255, "
+          f"{(err > 1.0 / 255).sum()} of {w * h} off by more than 1/255")
+    assert (np.abs(expect - background).max(axis=2) > 0.05).sum() > 0.1 * w * h  # the box shows
+    assert err.max() <= CLOSED_FORM_MAX, err.max() * 255
+
+
 # --- interpolation and integration modes -------------------------------------
 
 POINT_MODES = [("linear", "pre"), ("linear", "sampled"), ("meanvalue", "pre"),
