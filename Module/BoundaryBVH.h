@@ -58,30 +58,7 @@ public:
     {
       inv[k] = v[k] != 0.0 ? 1.0 / v[k] : std::numeric_limits<double>::infinity();
     }
-    std::uint32_t stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0)
-    {
-      const Node& n = Nodes[stack[--top]];
-      if (!HitsBox(n, o, v, inv))
-      {
-        continue;
-      }
-      if (n.Count > 0)
-      {
-        for (std::uint32_t i = n.First; i < n.First + n.Count; ++i)
-        {
-          visit(Faces[i]);
-        }
-      }
-      else if (top + 2 <= 128)
-      {
-        const std::uint32_t self = static_cast<std::uint32_t>(&n - Nodes.data());
-        stack[top++] = self + 1;
-        stack[top++] = n.First;
-      }
-    }
+    Traverse([&](const Node& n) { return HitsBox(n, o, v, inv); }, visit);
   }
 
   // Calls visit(index) for every face whose box, padded as Query pads it
@@ -93,19 +70,35 @@ public:
     {
       return;
     }
+    Traverse(
+      [&](const Node& n)
+      {
+        for (int k = 0; k < 3; ++k)
+        {
+          const double pad = WalkTolerances<double>::BoxPad * (n.Hi[k] - n.Lo[k]) + r;
+          if (x[k] < n.Lo[k] - pad || x[k] > n.Hi[k] + pad)
+          {
+            return false;
+          }
+        }
+        return true;
+      },
+      visit);
+  }
+
+private:
+  // Depth first over the nodes `enter` accepts; visit(index) for each face
+  // of an accepted leaf.
+  template <typename Enter, typename Visit>
+  void Traverse(Enter&& enter, Visit&& visit) const
+  {
     std::uint32_t stack[128];
     int top = 0;
     stack[top++] = 0;
     while (top > 0)
     {
       const Node& n = Nodes[stack[--top]];
-      bool holds = true;
-      for (int k = 0; k < 3 && holds; ++k)
-      {
-        const double pad = WalkTolerances<double>::BoxPad * (n.Hi[k] - n.Lo[k]) + r;
-        holds = x[k] >= n.Lo[k] - pad && x[k] <= n.Hi[k] + pad;
-      }
-      if (!holds)
+      if (!enter(n))
       {
         continue;
       }
@@ -125,7 +118,6 @@ public:
     }
   }
 
-private:
   static bool HitsBox(const Node& n, const glm::dvec3& o, const glm::dvec3& v, const glm::dvec3& inv)
   {
     // A whole line (t unbounded): entries behind the origin matter when the

@@ -63,64 +63,56 @@ public:
   template <typename Visit>
   void QueryBoundary(const glm::vec3& o, const glm::vec3& v, Visit&& visit) const
   {
-    if (G.BVHNodes.empty())
-    {
-      return;
-    }
     const float inf = std::numeric_limits<float>::infinity();
     const glm::vec3 inv(v.x != 0.f ? 1.f / v.x : inf, v.y != 0.f ? 1.f / v.y : inf,
       v.z != 0.f ? 1.f / v.z : inf);
-    int stack[64];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0)
-    {
-      const GPUBVHNode& n = G.BVHNodes[static_cast<std::size_t>(stack[--top])];
-      const glm::vec3 lo(n.LoX, n.LoY, n.LoZ), hi(n.HiX, n.HiY, n.HiZ);
-      const glm::vec3 pad = WalkTolerances<float>::BoxPad * (hi - lo) + glm::vec3(1e-6f * Diag);
-      float t0 = -inf, t1 = inf;
-      bool miss = false;
-      for (int k = 0; k < 3 && !miss; ++k)
+    Traverse(0.f,
+      [&](const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& pad)
       {
-        if (v[k] == 0.f)
+        float t0 = -inf, t1 = inf;
+        for (int k = 0; k < 3; ++k)
         {
-          miss = o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k];
-          continue;
+          if (v[k] == 0.f)
+          {
+            if (o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k])
+            {
+              return false;
+            }
+            continue;
+          }
+          float a = (lo[k] - pad[k] - o[k]) * inv[k], b = (hi[k] + pad[k] - o[k]) * inv[k];
+          if (a > b)
+          {
+            std::swap(a, b);
+          }
+          t0 = std::max(t0, a);
+          t1 = std::min(t1, b);
+          if (t0 > t1)
+          {
+            return false;
+          }
         }
-        float a = (lo[k] - pad[k] - o[k]) * inv[k], b = (hi[k] + pad[k] - o[k]) * inv[k];
-        if (a > b)
-        {
-          std::swap(a, b);
-        }
-        t0 = std::max(t0, a);
-        t1 = std::min(t1, b);
-        miss = t0 > t1;
-      }
-      if (miss)
-      {
-        continue;
-      }
-      const int count = static_cast<int>(n.Count), first = static_cast<int>(n.First);
-      if (count == 0)
-      {
-        if (top + 2 <= 64)
-        {
-          const int self = static_cast<int>(&n - G.BVHNodes.data());
-          stack[top++] = first;
-          stack[top++] = self + 1;
-        }
-        continue;
-      }
-      for (int i = first; i < first + count; ++i)
-      {
-        visit(G.BVHFaces[static_cast<std::size_t>(i)]);
-      }
-    }
+        return true;
+      },
+      visit);
   }
   // The boundary faces whose float box, padded as above and by r more,
-  // holds point x (the shader's NearEntryFaces).
+  // holds point x (the shader's NearReentry).
   template <typename Visit>
   void QueryPoint(const glm::vec3& x, float r, Visit&& visit) const
+  {
+    Traverse(r,
+      [&](const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& pad)
+      { return !(glm::any(glm::lessThan(x, lo - pad)) || glm::any(glm::greaterThan(x, hi + pad))); },
+      visit);
+  }
+
+private:
+  // Depth first over the nodes whose box, padded as the shader pads it and
+  // by `extra` more, `enter(lo, hi, pad)` accepts; visit(face) at accepted
+  // leaves.
+  template <typename Enter, typename Visit>
+  void Traverse(float extra, Enter&& enter, Visit&& visit) const
   {
     if (G.BVHNodes.empty())
     {
@@ -133,8 +125,8 @@ public:
     {
       const GPUBVHNode& n = G.BVHNodes[static_cast<std::size_t>(stack[--top])];
       const glm::vec3 lo(n.LoX, n.LoY, n.LoZ), hi(n.HiX, n.HiY, n.HiZ);
-      const glm::vec3 pad = WalkTolerances<float>::BoxPad * (hi - lo) + glm::vec3(1e-6f * Diag + r);
-      if (glm::any(glm::lessThan(x, lo - pad)) || glm::any(glm::greaterThan(x, hi + pad)))
+      const glm::vec3 pad = WalkTolerances<float>::BoxPad * (hi - lo) + glm::vec3(1e-6f * Diag + extra);
+      if (!enter(lo, hi, pad))
       {
         continue;
       }
@@ -156,7 +148,6 @@ public:
     }
   }
 
-private:
   const FaceLinkedStructure& S;
   const GPUStructure& G;
   float Diag;

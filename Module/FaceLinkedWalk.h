@@ -192,22 +192,38 @@ Real FaceSize(const View& view, FaceId f)
   return size;
 }
 
-/// Distance from x to the nearest edge of face f's polygon (3D segments:
-/// the same for planar and fanned faces).
+/// The polygon edge of face f nearest to x (k: the edge from vertex k to
+/// the next) and its distance to it (3D segments: the same for planar and
+/// fanned faces).
 template <typename Real, typename View>
-Real DistanceToPolygonEdges(const View& view, FaceId f, const Vec3<Real>& x)
+std::int64_t NearestPolygonEdge(const View& view, FaceId f, const Vec3<Real>& x, Real& distance)
 {
   const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
-  Real best = std::numeric_limits<Real>::max();
+  distance = std::numeric_limits<Real>::max();
+  std::int64_t nearest = b;
   for (std::int64_t k = b; k < e; ++k)
   {
     const Vec3<Real> p = view.VertexPoint(k), q = view.VertexPoint(k + 1 < e ? k + 1 : b);
     const Vec3<Real> pq = q - p;
     const Real len2 = glm::dot(pq, pq);
     const Real s = len2 > Real(0) ? std::clamp(glm::dot(x - p, pq) / len2, Real(0), Real(1)) : Real(0);
-    best = std::min(best, glm::length(x - (p + s * pq)));
+    const Real d = glm::length(x - (p + s * pq));
+    if (d < distance)
+    {
+      distance = d;
+      nearest = k;
+    }
   }
-  return best;
+  return nearest;
+}
+
+/// Distance from x to the nearest edge of face f's polygon.
+template <typename Real, typename View>
+Real DistanceToPolygonEdges(const View& view, FaceId f, const Vec3<Real>& x)
+{
+  Real distance;
+  NearestPolygonEdge(view, f, x, distance);
+  return distance;
 }
 
 /// Distance from x to planar face f measured in its plane (normal n): 0 when
@@ -389,30 +405,6 @@ Real FanScalar(const View& view, FaceId f, const FanCrossing<Real>& x, Value&& v
   mean /= static_cast<Real>(e - b);
   const std::int64_t k1 = x.Vertex + 1 < e ? x.Vertex + 1 : b;
   return x.Weights[0] * mean + x.Weights[1] * value(x.Vertex) + x.Weights[2] * value(k1);
-}
-
-/// The polygon edge of face f nearest to x (k: the edge from vertex k to
-/// the next) and its distance (DistanceToPolygonEdges, with the edge).
-template <typename Real, typename View>
-std::int64_t NearestPolygonEdge(const View& view, FaceId f, const Vec3<Real>& x, Real& distance)
-{
-  const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
-  distance = std::numeric_limits<Real>::max();
-  std::int64_t nearest = b;
-  for (std::int64_t k = b; k < e; ++k)
-  {
-    const Vec3<Real> p = view.VertexPoint(k), q = view.VertexPoint(k + 1 < e ? k + 1 : b);
-    const Vec3<Real> pq = q - p;
-    const Real len2 = glm::dot(pq, pq);
-    const Real s = len2 > Real(0) ? std::clamp(glm::dot(x - p, pq) / len2, Real(0), Real(1)) : Real(0);
-    const Real d = glm::length(x - (p + s * pq));
-    if (d < distance)
-    {
-      distance = d;
-      nearest = k;
-    }
-  }
-  return nearest;
 }
 
 /// The normal of boundary face f towards its cell, near its edge k: a

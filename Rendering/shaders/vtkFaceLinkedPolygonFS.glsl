@@ -27,24 +27,6 @@ float FaceSize(uint f)
   return size;
 }
 
-// Distance from x to the nearest edge of face f's polygon, in 3D
-// (walk::DistanceToPolygonEdges).
-float DistanceToPolygonEdges(uint f, vec3 x)
-{
-  uint b = VertexBegin(f), e = VertexEnd(f);
-  float best = Infinity;
-  for (uint k = b; k < e; ++k)
-  {
-    ++gLoopIterations;
-    vec3 p = VertexPoint(k), q = VertexPoint(k + 1u < e ? k + 1u : b);
-    vec3 pq = q - p;
-    float len2 = dot(pq, pq);
-    float s = len2 > 0.0 ? clamp(dot(x - p, pq) / len2, 0.0, 1.0) : 0.0;
-    best = min(best, length(x - (p + s * pq)));
-  }
-  return best;
-}
-
 // The polygon edge of face f nearest to x (k: from vertex k to the next)
 // and its distance (walk::NearestPolygonEdge).
 uint NearestPolygonEdge(uint f, vec3 x, out float distance)
@@ -67,6 +49,15 @@ uint NearestPolygonEdge(uint f, vec3 x, out float distance)
     }
   }
   return nearest;
+}
+
+// Distance from x to the nearest edge of face f's polygon, in 3D
+// (walk::DistanceToPolygonEdges).
+float DistanceToPolygonEdges(uint f, vec3 x)
+{
+  float distance;
+  NearestPolygonEdge(f, x, distance);
+  return distance;
 }
 
 // The normal of boundary face f towards its cell near its edge k
