@@ -107,6 +107,43 @@
           magenta and counted.
         </Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="FaceLinkedAutoAdjustSampleDistances"
+                         label="Face-Linked Interactive Subsampling"
+                         command="SetAutoAdjustSampleDistances"
+                         number_of_elements="1"
+                         default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          While the view is dragged (ParaView's interactive renders ask for 5
+          frames per second) cast one ray per few pixels, as many as the last
+          frame's time allows, and fill the pixels between; still renders are
+          full resolution. vtkUnstructuredGridVolumeRayCastMapper's
+          AutoAdjustSampleDistances.
+        </Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="FaceLinkedImageSampleDistance"
+                            label="Face-Linked Image Sample Distance"
+                            command="SetImageSampleDistance"
+                            number_of_elements="1"
+                            default_values="1"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0.1" max="100" />
+        <Documentation>
+          Pixels between rays (2: one ray per 2 x 2 pixels) in every render
+          while Interactive Subsampling is off.
+        </Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="FaceLinkedMaximumImageSampleDistance"
+                            label="Face-Linked Maximum Image Sample Distance"
+                            command="SetMaximumImageSampleDistance"
+                            number_of_elements="1"
+                            default_values="10"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0.1" max="100" />
+        <Documentation>
+          The coarsest Interactive Subsampling may go.
+        </Documentation>
+      </DoubleVectorProperty>
     </RepresentationProxy>
 
     <Extension name="UnstructuredGridRepresentation">
@@ -129,6 +166,9 @@
             <Property name="FaceLinkedIntegration" />
             <Property name="FaceLinkedSampleDistance" />
             <Property name="FaceLinkedMaximumCrossings" />
+            <Property name="FaceLinkedAutoAdjustSampleDistances" />
+            <Property name="FaceLinkedImageSampleDistance" />
+            <Property name="FaceLinkedMaximumImageSampleDistance" />
           </PropertyGroup>
         </ExposedProperties>
       </SubProxy>
@@ -162,6 +202,9 @@
             <Property name="FaceLinkedIntegration" />
             <Property name="FaceLinkedSampleDistance" />
             <Property name="FaceLinkedMaximumCrossings" />
+            <Property name="FaceLinkedAutoAdjustSampleDistances" />
+            <Property name="FaceLinkedImageSampleDistance" />
+            <Property name="FaceLinkedMaximumImageSampleDistance" />
           </PropertyGroup>
         </ExposedProperties>
       </SubProxy>

@@ -47,6 +47,7 @@
 #include "vtk_glew.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -196,6 +197,46 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   // Drawing.
   vtkNew<vtkOpenGLVertexArrayObject> VAO;
   vtkShaderProgram* PreparedProgram = nullptr;
+  // Subsampled images (ImageSampleDistance): the rays go into a float
+  // image of our own (no 8-bit rounding before the composite), which a
+  // second full-viewport quad draws over the viewport.
+  vtkNew<vtkTextureObject> ImageTexture;
+  vtkNew<vtkOpenGLFramebufferObject> ImageFBO;
+  int ImageSize[2] = { 0, 0 };
+  vtkNew<vtkOpenGLVertexArrayObject> CompositeVAO;
+  vtkShaderProgram* CompositeProgram = nullptr;
+  // The last render time of each (renderer, volume), for
+  // AutoAdjustSampleDistances (identities only, never dereferenced).
+  struct RenderTime
+  {
+    const void* Renderer;
+    const void* Volume;
+    double Seconds;
+  };
+  std::vector<RenderTime> RenderTimes;
+  double LastRenderTime(const void* ren, const void* vol) const
+  {
+    for (const RenderTime& r : this->RenderTimes)
+    {
+      if (r.Renderer == ren && r.Volume == vol)
+      {
+        return r.Seconds;
+      }
+    }
+    return 0.0;
+  }
+  void StoreRenderTime(const void* ren, const void* vol, double seconds)
+  {
+    for (RenderTime& r : this->RenderTimes)
+    {
+      if (r.Renderer == ren && r.Volume == vol)
+      {
+        r.Seconds = seconds;
+        return;
+      }
+    }
+    this->RenderTimes.push_back({ ren, vol, seconds });
+  }
   vtkWeakPointer<vtkWindow> Window; // where the GPU resources live
   bool GeometryOnGPU = false;
   std::size_t GridBytes = 0; ///< the grid's buffers (not the transfer function)
@@ -229,6 +270,10 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     bool preIntegrated, std::string& error);
   void ReadColor(vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels);
   void RayPass(vtkOpenGLRenderWindow* rw, vtkShaderProgram* program);
+  // Subsampled: the pass into the image, its rays read back, the composite.
+  bool RayPassToImage(vtkOpenGLRenderWindow* rw, const int size[2], std::string& error);
+  void ReadImage(vtkOpenGLRenderWindow* rw, std::vector<float>& pixels);
+  bool CompositeImage(vtkOpenGLRenderWindow* rw, std::string& error);
   std::vector<vtkTextureObject*> BoundTextures;
 };
 
@@ -320,6 +365,11 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   in.DepthFBO->ReleaseGraphicsResources(w);
   in.VAO->ReleaseGraphicsResources();
   in.PreparedProgram = nullptr;
+  in.ImageTexture->ReleaseGraphicsResources(w);
+  in.ImageFBO->ReleaseGraphicsResources(w);
+  in.ImageSize[0] = in.ImageSize[1] = 0;
+  in.CompositeVAO->ReleaseGraphicsResources();
+  in.CompositeProgram = nullptr;
   in.GeometryOnGPU = false;
   in.ScalarsFor = nullptr;
   in.TransferFor = nullptr;
@@ -857,6 +907,124 @@ void vtkFaceLinkedVolumeMapper::vtkInternals::RayPass(vtkOpenGLRenderWindow* rw,
   this->BoundTextures.clear();
 }
 
+bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPassToImage(
+  vtkOpenGLRenderWindow* rw, const int size[2], std::string& error)
+{
+  vtkOpenGLState* state = rw->GetState();
+  if (this->ImageSize[0] != size[0] || this->ImageSize[1] != size[1])
+  {
+    this->ImageTexture->ReleaseGraphicsResources(rw);
+    this->ImageTexture->SetContext(rw);
+    this->ImageTexture->SetWrapS(vtkTextureObject::ClampToEdge);
+    this->ImageTexture->SetWrapT(vtkTextureObject::ClampToEdge);
+    // Linear: the composite interpolates the premultiplied colours between
+    // the rays, as vtkUnstructuredGridVolumeRayCastMapper's textured image.
+    this->ImageTexture->SetMinificationFilter(vtkTextureObject::Linear);
+    this->ImageTexture->SetMagnificationFilter(vtkTextureObject::Linear);
+    if (!this->ImageTexture->Allocate2D(size[0], size[1], 4, VTK_FLOAT))
+    {
+      error = "cannot allocate the " + std::to_string(size[0]) + " x " + std::to_string(size[1]) +
+        " image of the subsampled pass (out of GPU memory?)";
+      return false;
+    }
+    this->ImageFBO->ReleaseGraphicsResources(rw);
+    this->ImageFBO->SetContext(rw);
+    state->PushDrawFramebufferBinding();
+    this->ImageFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    this->ImageFBO->AddColorAttachment(0, this->ImageTexture);
+    state->PopDrawFramebufferBinding();
+    this->ImageSize[0] = size[0];
+    this->ImageSize[1] = size[1];
+  }
+  state->PushDrawFramebufferBinding();
+  this->ImageFBO->Bind(GL_DRAW_FRAMEBUFFER);
+  this->ImageFBO->ActivateDrawBuffer(0);
+  {
+    vtkOpenGLState::ScopedglViewport viewport(state);
+    vtkOpenGLState::ScopedglClearColor clearColor(state);
+    // The renderer's scissor box is the viewport's, in the window: it would
+    // cut this image where the viewport does not start at the origin.
+    vtkOpenGLState::ScopedglEnableDisable scissor(state, GL_SCISSOR_TEST);
+    vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
+    vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+    vtkOpenGLState::ScopedglDepthMask depthMask(state);
+    state->vtkglDisable(GL_SCISSOR_TEST);
+    state->vtkglDisable(GL_DEPTH_TEST);
+    state->vtkglDisable(GL_BLEND);
+    state->vtkglDepthMask(GL_FALSE);
+    state->vtkglViewport(0, 0, size[0], size[1]);
+    state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
+    state->vtkglClear(GL_COLOR_BUFFER_BIT);
+    this->VAO->Bind();
+    vtkOpenGLRenderUtilities::DrawFullScreenQuad();
+    this->VAO->Release();
+  }
+  state->PopDrawFramebufferBinding();
+  for (vtkTextureObject* t : this->BoundTextures)
+  {
+    t->Deactivate();
+  }
+  this->BoundTextures.clear();
+  return true;
+}
+
+void vtkFaceLinkedVolumeMapper::vtkInternals::ReadImage(
+  vtkOpenGLRenderWindow* rw, std::vector<float>& pixels)
+{
+  vtkOpenGLState* state = rw->GetState();
+  pixels.resize(4 * static_cast<std::size_t>(this->ImageSize[0]) * this->ImageSize[1]);
+  state->PushReadFramebufferBinding();
+  this->ImageFBO->Bind(GL_READ_FRAMEBUFFER);
+  state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, this->ImageSize[0], this->ImageSize[1], GL_RGBA, GL_FLOAT, pixels.data());
+  state->PopReadFramebufferBinding();
+}
+
+bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
+  vtkOpenGLRenderWindow* rw, std::string& error)
+{
+  static const char* const fs = "//VTK::System::Dec\n"
+                                "in vec2 texCoord;\n"
+                                "uniform sampler2D uImage;\n"
+                                "//VTK::Output::Dec\n"
+                                "void main() { gl_FragData[0] = texture(uImage, texCoord); }\n";
+  const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
+  vtkShaderProgram* program = rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), fs, "");
+  if (!program)
+  {
+    error = "the shader that draws the subsampled image does not compile or link";
+    return false;
+  }
+  if (this->CompositeProgram != program)
+  {
+    this->CompositeVAO->ReleaseGraphicsResources();
+    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, this->CompositeVAO, program))
+    {
+      error = "cannot prepare the full-screen quad of the subsampled image";
+      return false;
+    }
+    this->CompositeProgram = program;
+  }
+  this->ImageTexture->Activate();
+  program->SetUniformi("uImage", this->ImageTexture->GetTextureUnit());
+  vtkOpenGLState* state = rw->GetState();
+  {
+    vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
+    vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+    vtkOpenGLState::ScopedglDepthMask depthMask(state);
+    vtkOpenGLState::ScopedglBlendFuncSeparate blendFunc(state);
+    state->vtkglDisable(GL_DEPTH_TEST);
+    state->vtkglDepthMask(GL_FALSE);
+    state->vtkglEnable(GL_BLEND);
+    state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    this->CompositeVAO->Bind();
+    vtkOpenGLRenderUtilities::DrawFullScreenQuad();
+    this->CompositeVAO->Release();
+  }
+  this->ImageTexture->Deactivate();
+  return true;
+}
+
 void vtkFaceLinkedVolumeMapper::vtkInternals::ReadColor(
   vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels)
 {
@@ -971,20 +1139,44 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   in.LastInputWarning = warnings;
 
-  // 4. The opaque geometry's depth, so rays stop at it.
+  // 4. The image the rays go into: the viewport, or a smaller image at
+  // ImageSampleDistance (adjusted to the time allocated to the volume).
+  // The time measured is that of the stages below, as VTK's mappers
+  // measure theirs (uploads, done once, are left out).
+  const auto started = std::chrono::steady_clock::now();
   vtkInternals::Viewport vp;
   ren->GetTiledSizeAndOrigin(&vp.Width, &vp.Height, &vp.X0, &vp.Y0);
   if (vp.Width <= 0 || vp.Height <= 0)
   {
     return;
   }
+  if (this->AutoAdjustSampleDistances)
+  {
+    const double last = in.LastRenderTime(ren, vol);
+    const double allocated = vol->GetAllocatedRenderTime();
+    // No time yet (a first render) or no allocation: the minimum.
+    const double factor = last > 0.0 && allocated > 0.0 && std::isfinite(allocated)
+      ? std::sqrt(last / allocated)
+      : 0.0;
+    this->ImageSampleDistance = static_cast<float>(std::min<double>(
+      std::max<double>(this->ImageSampleDistance * factor, this->MinimumImageSampleDistance),
+      this->MaximumImageSampleDistance));
+  }
+  const int image[2] = { std::max(1, static_cast<int>(vp.Width / this->ImageSampleDistance)),
+    std::max(1, static_cast<int>(vp.Height / this->ImageSampleDistance)) };
+  const bool subsampled = image[0] != vp.Width || image[1] != vp.Height;
+  this->LastImageSize[0] = image[0];
+  this->LastImageSize[1] = image[1];
+
+  // 5. The opaque geometry's depth, so rays stop at it (a subsampled ray
+  // reads the depth of the viewport pixel at its centre).
   if (!in.CaptureDepth(rw, vp, error))
   {
     fail(error);
     return;
   }
 
-  // 5. The pass: a full-viewport quad running the walk per pixel.
+  // 6. The pass: a full-image quad running the walk per ray.
   vtkShaderProgram* program = in.PrepareRayPass(this, rw, ren, vol, vp, mode, preIntegrated, error);
   if (!program)
   {
@@ -992,24 +1184,49 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   // Incomplete rays are drawn (1, 0, 1, 1), which the blend leaves as is:
-  // to count them, read the viewport before and after the pass.
-  std::vector<unsigned char> before;
-  if (this->CountIncompleteRays && vp.HasDepth)
+  // to count them, read the viewport before and after the pass. A
+  // subsampled pass has an image of its own to read.
+  const bool count = this->CountIncompleteRays && (subsampled || vp.HasDepth);
+  std::vector<unsigned char> before, after;
+  std::vector<float> rays;
+  if (count && !subsampled)
   {
     in.ReadColor(rw, vp, before);
   }
-  in.RayPass(rw, program);
+  if (subsampled)
+  {
+    if (!in.RayPassToImage(rw, image, error))
+    {
+      fail(error);
+      return;
+    }
+    if (count)
+    {
+      in.ReadImage(rw, rays);
+    }
+    if (!in.CompositeImage(rw, error))
+    {
+      fail(error);
+      return;
+    }
+  }
+  else
+  {
+    in.RayPass(rw, program);
+    if (count)
+    {
+      in.ReadColor(rw, vp, after);
+    }
+  }
 
-  // 6. The rays the shader gave up on: (255, 0, 255) where the walk failed,
+  // 7. The rays the shader gave up on: (255, 0, 255) where the walk failed,
   // (255, 1, 255) where the ray ran out of llvmpipe's loop budget.
   this->NumberOfIncompleteRays = 0;
   this->NumberOfRaysOverLoopBudget = 0;
-  if (this->CountIncompleteRays && vp.HasDepth)
+  if (count)
   {
     // Only pixels this pass turned magenta count: another volume's given-up
     // rays may be magenta already.
-    std::vector<unsigned char> after;
-    in.ReadColor(rw, vp, after);
     const auto magenta = [](const unsigned char* p) { return p[0] == 255 && p[1] <= 1 && p[2] == 255; };
     for (std::size_t i = 0; i < after.size(); i += 4)
     {
@@ -1019,7 +1236,17 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         this->NumberOfRaysOverLoopBudget += after[i + 1] == 1 ? 1 : 0;
       }
     }
-    const int walkFailures = this->NumberOfIncompleteRays - this->NumberOfRaysOverLoopBudget;
+    // The image holds exactly what the shader wrote: magenta is (1, 0, 1, 1)
+    // or (1, 1/255, 1, 1).
+    for (std::size_t i = 0; i < rays.size(); i += 4)
+    {
+      if (rays[i] == 1.0f && rays[i + 1] < 1.5f / 255.0f && rays[i + 2] == 1.0f && rays[i + 3] == 1.0f)
+      {
+        ++this->NumberOfIncompleteRays;
+        this->NumberOfRaysOverLoopBudget += rays[i + 1] > 0.5f / 255.0f ? 1 : 0;
+      }
+    }
+    const vtkIdType walkFailures = this->NumberOfIncompleteRays - this->NumberOfRaysOverLoopBudget;
     if (walkFailures > 0)
     {
       vtkWarningMacro(<< walkFailures << " rays could not be completed by the walk; their pixels "
@@ -1033,6 +1260,15 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
                          "SegmentLinear interpolation needs fewer iterations.");
     }
   }
+  else if (this->AutoAdjustSampleDistances)
+  {
+    // Without the read-back nothing waits for the GPU: wait here, so that the
+    // time below is the frame's and not only its submission's.
+    glFinish();
+  }
+  this->TimeToDraw =
+    std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  in.StoreRenderTime(ren, vol, this->TimeToDraw);
 }
 
 void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
@@ -1043,6 +1279,10 @@ void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "IntegrationMode: " << facelinked::IntegrationModeName(this->IntegrationMode)
      << "\n";
   os << indent << "SampleDistance: " << this->SampleDistance << "\n";
+  os << indent << "ImageSampleDistance: " << this->ImageSampleDistance << "\n";
+  os << indent << "MinimumImageSampleDistance: " << this->MinimumImageSampleDistance << "\n";
+  os << indent << "MaximumImageSampleDistance: " << this->MaximumImageSampleDistance << "\n";
+  os << indent << "AutoAdjustSampleDistances: " << this->AutoAdjustSampleDistances << "\n";
   os << indent << "SkipTransparentCells: " << this->SkipTransparentCells << "\n";
   os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
   os << indent << "GPUMemoryBytes: " << this->GPUMemoryBytes << "\n";

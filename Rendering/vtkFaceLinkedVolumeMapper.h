@@ -141,6 +141,42 @@ public:
 
   ///@{
   /**
+   * Interactive rendering, as vtkUnstructuredGridVolumeRayCastMapper has it
+   * (same names, ranges and defaults). ImageSampleDistance (default 1) is
+   * the distance in pixels between rays: at 2 one ray is cast for every
+   * 2 x 2 pixels, into an image of a quarter of the viewport's pixels that
+   * is then drawn over the viewport with linear filtering. With
+   * AutoAdjustSampleDistances (default on) every render sets it from the
+   * last render's time t of this volume in this renderer and the time the
+   * renderer allocates to the volume, T (vtkProp::GetAllocatedRenderTime,
+   * which follows the render window's desired update rate):
+   * ImageSampleDistance *= sqrt(t / T), clamped to
+   * [MinimumImageSampleDistance, MaximumImageSampleDistance] (defaults 1
+   * and 10). An interactor raises the desired update rate while the user
+   * drags (ParaView's view asks for 5 frames per second) and lowers it for
+   * the still frame (1e-4 in VTK, 0.002 in ParaView), whose allocated time
+   * then gives the minimum distance, 1: full resolution. The first render
+   * of a volume, with no time yet, uses the minimum.
+   */
+  vtkSetClampMacro(ImageSampleDistance, float, 0.1f, 100.0f);
+  vtkGetMacro(ImageSampleDistance, float);
+  vtkSetClampMacro(MinimumImageSampleDistance, float, 0.1f, 100.0f);
+  vtkGetMacro(MinimumImageSampleDistance, float);
+  vtkSetClampMacro(MaximumImageSampleDistance, float, 0.1f, 100.0f);
+  vtkGetMacro(MaximumImageSampleDistance, float);
+  vtkSetClampMacro(AutoAdjustSampleDistances, vtkTypeBool, 0, 1);
+  vtkGetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  ///@}
+
+  /**
+   * The size in pixels of the image the last render cast its rays into:
+   * the viewport's size divided by the ImageSampleDistance it used.
+   */
+  vtkGetVector2Macro(LastImageSize, int);
+
+  ///@{
+  /**
    * Texels allowed per texture buffer: 0 (default) means the OpenGL limit
    * GL_MAX_TEXTURE_BUFFER_SIZE; a smaller value simulates a smaller GPU.
    * A grid that does not fit is refused with an error saying what to do.
@@ -159,9 +195,11 @@ public:
 
   ///@{
   /**
-   * Count the pixels whose ray the shader could not complete (they are drawn
-   * magenta, (1, 0, 1)) after each render, by reading the viewport back
-   * (default on; costs one glReadPixels). A warning reports them.
+   * Count the rays the shader could not complete (they are drawn magenta,
+   * (1, 0, 1)) after each render, by reading the viewport back before and
+   * after the pass, or the subsampled image once (default on; costs
+   * glReadPixels). A warning reports them. In a subsampled image a ray
+   * counts once, however many pixels its colour is spread over.
    * NumberOfRaysOverLoopBudget are those of them that ran out of llvmpipe's
    * loop budget (see LoopBudget) rather than failing in the walk.
    */
@@ -211,6 +249,11 @@ protected:
   ~vtkFaceLinkedVolumeMapper() override;
 
   double SampleDistance = 0.0;
+  float ImageSampleDistance = 1.0f;
+  float MinimumImageSampleDistance = 1.0f;
+  float MaximumImageSampleDistance = 10.0f;
+  vtkTypeBool AutoAdjustSampleDistances = 1;
+  int LastImageSize[2] = { 0, 0 };
   int InterpolationMode = 0;
   int LastInterpolationMode = 0;
   int IntegrationMode = 0;

@@ -172,6 +172,29 @@ void vtkFaceLinkedVolumeRepresentation::SetIntegrationMode(int mode)
   this->MarkModified();
 }
 
+void vtkFaceLinkedVolumeRepresentation::SetAutoAdjustSampleDistances(int on)
+{
+  this->FaceLinkedMapper->SetAutoAdjustSampleDistances(on);
+  this->MarkModified();
+}
+
+void vtkFaceLinkedVolumeRepresentation::SetImageSampleDistance(double d)
+{
+  this->FaceLinkedMapper->SetImageSampleDistance(static_cast<float>(d));
+  this->MarkModified();
+}
+
+void vtkFaceLinkedVolumeRepresentation::SetMaximumImageSampleDistance(double d)
+{
+  this->FaceLinkedMapper->SetMaximumImageSampleDistance(static_cast<float>(d));
+  this->MarkModified();
+}
+
+void vtkFaceLinkedVolumeRepresentation::GetLastImageSize(int size[2])
+{
+  this->FaceLinkedMapper->GetLastImageSize(size);
+}
+
 void vtkFaceLinkedVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);

@@ -117,3 +117,55 @@ a, b = _read_png(out), _read_png(out_mvc)
 rmse = float(((a - b) ** 2).mean() ** 0.5)
 print(f"mean value sampled against the default: RMSE {rmse:.4f}, max {abs(a - b).max():.3f}")
 assert 0.0 < abs(a - b).max() and rmse < 0.01, rmse
+
+# Interactive renders (ParaView asks for 5 frames per second while the user
+# drags): the representation subsamples (Face-Linked Interactive
+# Subsampling, on by default) once a frame has taken longer than that, and
+# the still render that follows is the full-resolution picture again. At
+# 640 x 480 a frame of the flange takes about a second on llvmpipe.
+display.FaceLinkedInterpolation = "Automatic"
+display.FaceLinkedIntegration = "Pre-Integrated"
+view.ViewSize = [640, 480]
+# With several ranks ParaView composites interactive renders at half
+# resolution itself (Image Reduction Factor, 2): off, so that any
+# subsampling seen is the mapper's.
+view.ImageReductionFactor = 1
+# A client of a pvserver gets interactive images compressed with loss
+# (Squirt at level 3): lossless here, for the same reason.
+if os.environ.get("FACELINKED_PVSERVER"):
+    view.CompressorConfig = "vtkSquirtCompressor 0 0"
+
+
+def _grab():
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    g = vtkWindowToImageFilter()
+    g.SetInput(view.GetRenderWindow())
+    g.ReadFrontBufferOff()
+    g.ShouldRerenderOff()  # the picture of the last render, not of a new one
+    g.Update()
+    return vtk_to_numpy(g.GetOutput().GetPointData().GetScalars()).astype(float) / 255.0
+
+
+Render(view)
+still = _grab()
+view.SMProxy.InteractiveRender()  # its time is the still frame's: it subsamples already
+view.SMProxy.InteractiveRender()
+interactive = _grab()
+Render(view)
+still_again = _grab()
+d = abs(interactive - still)
+print(f"interactive against still: RMSE {float((d ** 2).mean() ** 0.5):.4f}, max {d.max():.3f}; "
+      f"still again against still: max {abs(still_again - still).max():.3f}")
+assert d.max() > 0.0, "the interactive render was not subsampled"
+assert float((d ** 2).mean() ** 0.5) < 0.05
+assert abs(still_again - still).max() == 0.0, "the still render after interaction is not full resolution"
+# Off: interactive renders are the still picture.
+display.FaceLinkedAutoAdjustSampleDistances = 0
+Render(view)
+view.SMProxy.InteractiveRender()
+view.SMProxy.InteractiveRender()
+off = abs(_grab() - still)
+print(f"interactive without subsampling against still: RMSE {float((off ** 2).mean() ** 0.5):.4f}, max {off.max():.3f}")
+assert off.max() == 0.0, "Interactive Subsampling off still subsampled"
+print("interactive subsampling: ok")

@@ -884,3 +884,129 @@ def test_loop_budget_gives_up_rays_instead_of_wrong_pixels():
     ren.RemoveAllViewProps()
     win.RemoveRenderer(ren)
     win.Finalize()
+
+
+def upsampled(rgba, width, height):
+    """An (h, w, 4) premultiplied image drawn over width x height pixels as
+    OpenGL draws a linearly filtered texture over a full-viewport quad
+    (texel centres at (i + 0.5) / w, clamped at the edges): the oracle of
+    the subsampled pass, computed here without OpenGL."""
+    h, w, _ = rgba.shape
+
+    def weights(n_out, n_in):
+        u = np.clip((np.arange(n_out) + 0.5) * n_in / n_out - 0.5, 0.0, n_in - 1.0)
+        i0 = np.floor(u).astype(int)
+        i1 = np.minimum(i0 + 1, n_in - 1)
+        return i0, i1, u - i0
+
+    y0, y1, fy = weights(height, h)
+    x0, x1, fx = weights(width, w)
+    rows = rgba[y0] * (1 - fy)[:, None, None] + rgba[y1] * fy[:, None, None]
+    return rows[:, x0] * (1 - fx)[None, :, None] + rows[:, x1] * fx[None, :, None]
+
+
+def subsampled_scene(out, ren, prop, array, assoc, width, height, distance=None):
+    """A window with one face-linked volume; distance: a fixed
+    ImageSampleDistance (automatic when None)."""
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    win.SetSize(width, height)
+    win.AddRenderer(ren)
+    mapper = facelinked.vtkFaceLinkedVolumeMapper()
+    if distance is not None:
+        mapper.AutoAdjustSampleDistancesOff()
+        mapper.SetImageSampleDistance(distance)
+    vol = scene._set_up(mapper, out, prop, array, assoc, None)
+    vol.SetMapper(mapper)
+    ren.AddVolume(vol)
+    return win, mapper, vol
+
+
+@pytest.mark.parametrize("distance,offset", [(2.0, False), (4.0, False), (2.0, True)])
+def test_subsampled_image_matches_the_upsampled_reference(distance, offset):
+    """ImageSampleDistance d casts one ray per d x d pixels: the picture must
+    be the CPU reference rendered at (W/d, H/d), upsampled as a linear
+    texture is. A ray off by half a low-resolution pixel, or an image cut by
+    the renderer's scissor box (a viewport that does not start at the
+    window's origin: offset), fails."""
+    out, prop, ren, array, assoc = scene_voronoi_cell()
+    if offset:
+        ren.SetViewport(0.5, 0.0, 1.0, 1.0)
+    win, mapper, _ = subsampled_scene(out, ren, prop, array, assoc, 2 * W if offset else W, H, distance)
+    win.Render()
+    assert not mapper.GetLastError()
+    w, h = int(W / distance), int(H / distance)
+    assert mapper.GetLastImageSize() == (w, h)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    gpu = scene.grab_rgb(win)
+    background = scene.composite_over(np.zeros((H, W, 4)), ren.GetBackground())
+    if offset:
+        # Left of the viewport nothing is drawn (the window's clear colour).
+        assert np.abs(gpu[:, :W] - gpu[0, 0]).max() == 0.0
+        gpu = gpu[:, W:]
+    image, _ = scene.reference_image(out, ren, prop, w, h, array, assoc)
+    cpu = scene.composite_over(upsampled(scene.rgba_to_numpy(image), W, H), ren.GetBackground())
+    rmse, p999, worst = compare(gpu, cpu)
+    print(f"ImageSampleDistance {distance}{' (offset viewport)' if offset else ''}: RMSE {rmse:.4f}, "
+          f"99.9th percentile {p999:.4f}, max {worst:.4f}")
+    # The bounds of test_scene_matches_cpu_reference_and_baseline.
+    assert rmse < 0.006 and p999 < 0.08
+    assert (np.abs(gpu - background).max(axis=2) > 0.05).sum() > 0.05 * W * H
+    # The full-resolution reference is further away: the test sees the
+    # subsampling (and a pass that ignored the distance would fail).
+    full, _ = scene.reference_image(out, ren, prop, W, H, array, assoc)
+    assert compare(gpu, scene.composite_over(scene.rgba_to_numpy(full), ren.GetBackground()))[0] > 1.5 * rmse
+
+
+def test_automatic_image_sample_distance_follows_the_desired_update_rate():
+    """AutoAdjustSampleDistances (on by default), vtkUnstructuredGrid-
+    VolumeRayCastMapper's rule: a first render, with no time measured yet,
+    is at full resolution; a desired update rate the frames cannot reach
+    raises the distance (within MaximumImageSampleDistance); the still rate
+    (VTK's default 1e-4 frames per second) brings back the full-resolution
+    picture, pixel for pixel."""
+    out, prop, ren, array, assoc = scene_flange()
+    win, mapper, vol = subsampled_scene(out, ren, prop, array, assoc, W, H)
+    assert mapper.GetAutoAdjustSampleDistances() and mapper.GetImageSampleDistance() == 1.0
+    assert (mapper.GetMinimumImageSampleDistance(), mapper.GetMaximumImageSampleDistance()) == (1.0, 10.0)
+    win.Render()
+    assert mapper.GetImageSampleDistance() == 1.0 and mapper.GetLastImageSize() == (W, H)
+    still = scene.grab_rgb(win)
+    # 1000 frames per second: a millisecond for the volume, which no frame
+    # here takes (the full frame takes about 0.1 s on llvmpipe).
+    win.SetDesiredUpdateRate(1000.0)
+    mapper.SetMaximumImageSampleDistance(4.0)
+    win.Render()
+    assert mapper.GetTimeToDraw() > vol.GetAllocatedRenderTime()
+    first = mapper.GetImageSampleDistance()
+    assert 1.0 < first <= 4.0, first
+    win.Render()
+    assert mapper.GetImageSampleDistance() >= first
+    assert mapper.GetLastImageSize()[0] <= W / first + 1
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    interactive = scene.grab_rgb(win)
+    assert 0.0 < np.abs(interactive - still).max()
+    win.SetDesiredUpdateRate(0.0001)
+    win.Render()
+    assert mapper.GetImageSampleDistance() == 1.0 and mapper.GetLastImageSize() == (W, H)
+    assert np.array_equal(scene.grab_rgb(win), still)
+
+
+def test_incomplete_rays_are_counted_in_a_subsampled_image():
+    """A ray given up in the subsampled pass is counted once (not once per
+    pixel it covers), and so are its magenta pixels shown."""
+    long_row = build(M.hex_block(40, 2, 2))[0].GetOutput()
+    prop = scene.default_property(0.0, 1.0, 20.0)
+    counts = []
+    for distance in (1.0, 2.0):
+        ren = camera(vtkRenderer(), (-30.0, 3.0, 1.0), (20.0, 3.0, 1.0), clip=(1.0, 200.0))
+        win, mapper, _ = subsampled_scene(long_row, ren, prop, "pscalar", "point", 64, 48, distance)
+        mapper.SetMaximumNumberOfCrossings(16)
+        from fltest import Messages
+        Messages(mapper)  # its warning is expected
+        win.Render()
+        counts.append(mapper.GetNumberOfIncompleteRays())
+        rgb = scene.grab_rgb(win)
+        magenta = (rgb[..., 0] == 1.0) & (rgb[..., 1] <= 1.0 / 255.0) & (rgb[..., 2] == 1.0)
+        assert magenta.sum() > 0
+    print("incomplete rays at distance 1 and 2:", counts)
+    assert counts[0] > 0 and 0 < counts[1] <= counts[0] / 4 + 32
