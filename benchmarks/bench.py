@@ -287,7 +287,33 @@ def our_configs(first_size):
     steps_mvc = (100, 250, 500) if first_size else (250,)
     configs += [(f"SegmentLinear Sampled d/{k}", "linear", "sampled", k) for k in steps_linear]
     configs += [(f"MeanValue Sampled d/{k}", "meanvalue", "sampled", k) for k in steps_mvc]
+    # The interactive frame: the default mode at ImageSampleDistance 2 (one
+    # ray per 2 x 2 pixels), as the automatic mode picks it while the user
+    # drags; and the default frame with an opaque transfer function, where
+    # every ray ends in its first cell: the cost of the rays' set-up (entry
+    # search and first cell), whatever the walk costs.
+    configs += [(INTERACTIVE, "linear", "pre", 0), (SETUP_ONLY, "linear", "pre", 0)]
     return configs
+
+
+INTERACTIVE = "SegmentLinear PreIntegrated, ImageSampleDistance 2"
+SETUP_ONLY = "SegmentLinear PreIntegrated, opaque (ray set-up only)"
+
+
+def opaque_property(prop, lo, hi, diag):
+    """prop's colours with opacity 1 everywhere at a unit distance of 1e-4
+    diagonals: a ray is opaque after its first cell."""
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+    from vtkmodules.vtkRenderingCore import vtkVolumeProperty
+
+    opaque = vtkVolumeProperty()
+    opaque.SetColor(prop.GetRGBTransferFunction())
+    f = vtkPiecewiseFunction()
+    f.AddPoint(lo, 1.0)
+    f.AddPoint(hi, 1.0)
+    opaque.SetScalarOpacity(f)
+    opaque.SetScalarOpacityUnitDistance(diag * 1e-4)
+    return opaque
 
 
 def run(args):
@@ -344,11 +370,15 @@ def run(args):
                 mapper.SetInterpolationMode(scene.INTERPOLATION[interp])
                 mapper.SetIntegrationMode(scene.INTEGRATION[integ])
                 mapper.SetSampleDistance(diag / factor if factor else 0.0)
-                med, times, image, warm, stats = time_mapper(mapper, out, prop, ren, size,
+                if label == INTERACTIVE:
+                    mapper.AutoAdjustSampleDistancesOff()
+                    mapper.SetImageSampleDistance(2.0)
+                used = opaque_property(prop, lo, hi, diag) if label == SETUP_ONLY else prop
+                med, times, image, warm, stats = time_mapper(mapper, out, used, ren, size,
                                                              args.frames, args.cap)
                 row = dict(base, method="face-linked", mode=label, frames=len(times),
                            median_s=med, warmup_s=warm, **stats)
-                if image is not None:
+                if image is not None and label != SETUP_ONLY:  # another picture
                     row["rmse"], row["max_error"], row["psnr"] = errors(image, reference)
                 if "(default)" in label:
                     default_time = med
@@ -413,6 +443,19 @@ def write_outputs(rows, args, device, seconds):
                          f"{fmt(r.get('ratio_to_default'), '.2f')} | {fmt(r.get('rmse'), '.4f')} | "
                          f"{fmt(r.get('max_error'), '.3f')} | {fmt(r.get('psnr'), '.1f')} | {mem} | "
                          f"{r.get('incomplete', '')} |")
+        for size in dict.fromkeys(r["size"] for r in sub):
+            by_mode = {r["mode"]: r for r in sub if r["size"] == size and r["method"] == "face-linked"}
+            default = next((r for m, r in by_mode.items() if "(default)" in m), None)
+            if default and default["median_s"]:
+                parts = []
+                if by_mode.get(SETUP_ONLY, {}).get("median_s"):
+                    setup = by_mode[SETUP_ONLY]["median_s"]
+                    parts.append(f"ray set-up (the opaque frame) {setup:.3f} s, "
+                                 f"{100 * setup / default['median_s']:.0f} % of the default frame")
+                if by_mode.get(INTERACTIVE, {}).get("median_s"):
+                    parts.append(f"ImageSampleDistance 2 {default['median_s'] / by_mode[INTERACTIVE]['median_s']:.2f}"
+                                 " times faster than 1")
+                lines += [f"At {size}: " + "; ".join(parts) + ".", ""]
         refs = {r["size"]: (r["reference_step"], r["reference_error"], r["reference_max_change"])
                 for r in sub}
         lines += ["", "Reference: " + "; ".join(
@@ -508,7 +551,9 @@ def check_quick(rows):
             continue
         if r.get("incomplete"):
             failures.append(f"{r['mode']}: {r['incomplete']} incomplete rays")
-        bound = 0.05 if r["mode"] == "CellConstant" else 0.01
+        if r["mode"] == SETUP_ONLY:
+            continue  # another transfer function: no reference
+        bound = 0.05 if r["mode"] == "CellConstant" else 0.03 if r["mode"] == INTERACTIVE else 0.01
         if r.get("rmse") is None or r["rmse"] > bound:
             failures.append(f"{r['mode']}: RMSE {r.get('rmse')} > {bound}")
     for f in failures:
