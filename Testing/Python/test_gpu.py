@@ -658,6 +658,9 @@ def test_clipping_planes():
 # 1.42/255 in every case (8-bit output alone allows 0.5/255; the rest is the
 # tabulated transfer function and float32), so the bound is 2/255.
 CLOSED_FORM_MAX = 2.0 / 255.0
+# The linear field against quadrature: measured worst pixel 1.44/255
+# (pre-integrated) and 1.46/255 (sampled at 0.002), the same bound.
+LINEAR_FIELD_MAX = CLOSED_FORM_MAX
 CLOSED_FORM_CASES = {
     # name: (camera position, focal point, parallel, clipping plane (origin, normal) or None)
     "perspective": ((5.0, -4.0, 3.0), (1.0, 1.0, 1.0), False, None),
@@ -708,6 +711,192 @@ def test_gpu_box_against_closed_form(case, assoc):
     print(f"{case}, {assoc}: worst pixel {err.max() * 255:.2f}/255, "
           f"{(err > 1.0 / 255).sum()} of {w * h} off by more than 1/255")
     assert (np.abs(expect - background).max(axis=2) > 0.05).sum() > 0.1 * w * h  # the box shows
+    assert err.max() <= CLOSED_FORM_MAX, err.max() * 255
+
+
+def emission_absorption_along(origins, dirs, lo, hi, field, nodes_s, nodes_rgb, nodes_a, unit, steps=800):
+    """The emission-absorption integral of each ray through the box [lo, hi]
+    in closed geometry (the exact chord) and fine numerical quadrature:
+    scalar field(x), colour and opacity piecewise linear in the scalar
+    (numpy.interp over the nodes, as vtkColorTransferFunction and
+    vtkPiecewiseFunction interpolate them), extinction -ln(1 - a) / unit
+    (the vtkVolumeProperty meaning of ScalarOpacityUnitDistance). Shares no
+    code with the mapper or the CPU reference. Returns premultiplied RGBA
+    (h, w, 4)."""
+    h, w, _ = dirs.shape
+    o = np.broadcast_to(origins, dirs.shape).reshape(-1, 3)
+    d = dirs.reshape(-1, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (np.asarray(lo) - o) / d
+        b = (np.asarray(hi) - o) / d
+    t0 = np.maximum(np.nanmax(np.minimum(a, b), axis=1), 0.0)
+    t1 = np.nanmin(np.maximum(a, b), axis=1)
+    length = np.maximum(t1 - t0, 0.0)
+    dt = length / steps
+    rgba = np.zeros((len(d), 4))
+    transmittance = np.ones(len(d))
+    for k in range(steps):
+        t = t0 + (k + 0.5) * dt
+        s = field(o + t[:, None] * d)
+        alpha = 1.0 - np.exp(np.log1p(-np.interp(s, nodes_s, nodes_a)) * dt / unit)
+        colour = np.stack([np.interp(s, nodes_s, nodes_rgb[:, c]) for c in range(3)], axis=1)
+        rgba[:, :3] += (transmittance * alpha)[:, None] * colour
+        rgba[:, 3] += transmittance * alpha
+        transmittance *= 1.0 - alpha
+    return rgba.reshape(h, w, 4)
+
+
+@pytest.mark.parametrize("integration", ["pre", "sampled"])
+def test_gpu_linear_field_against_quadrature(integration):
+    """A linear point field through the box [0, 2]^3, colour and opacity
+    varying along it: the GPU picture against emission_absorption_along
+    (exact chords, fine quadrature), not against the CPU reference. Segment
+    linear interpolation is exact for a linear field, so what remains is the
+    tabulated transfer function, the pre-integration table or the sampling
+    step, float32 and 8-bit output."""
+    from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolumeProperty
+    from test_reference_render import camera_rays
+    out = build(M.hex_block(2, 2, 2))[0].GetOutput()
+    coeff = [out.GetFieldData().GetArray("pscalar_affine").GetValue(i) for i in range(4)]
+    lo_s, hi_s = out.GetPointData().GetArray("pscalar").GetRange()
+    nodes_s = np.array([lo_s, lo_s + 0.6 * (hi_s - lo_s), hi_s])
+    nodes_rgb = np.array([[0.1, 0.2, 1.0], [0.9, 0.9, 0.2], [1.0, 0.1, 0.1]])
+    nodes_a = np.array([0.02, 0.3, 0.7])
+    color = vtkColorTransferFunction()
+    opacity = vtkPiecewiseFunction()
+    for si, c, al in zip(nodes_s, nodes_rgb, nodes_a):
+        color.AddRGBPoint(si, *c)
+        opacity.AddPoint(si, al)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    unit = 0.5
+    prop.SetScalarOpacityUnitDistance(unit)
+    ren = camera(vtkRenderer(), (5.0, -4.0, 3.0), (1.0, 1.0, 1.0), clip=(0.01, 50.0))
+    ren.SetBackground(0.1, 0.2, 0.3)
+    w, h = 64, 48
+    gpu, mapper, _ = scene.gpu_image(out, ren, prop, w, h, "pscalar", "point", interpolation="linear",
+                                     integration=integration, sample_distance=0.002)
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    rgba = emission_absorption_along(origins, dirs, (0.0, 0.0, 0.0), (2.0, 2.0, 2.0),
+                                     lambda x: x @ np.array(coeff[:3]) + coeff[3],
+                                     nodes_s, nodes_rgb, nodes_a, unit)
+    expect = scene.composite_over(rgba, ren.GetBackground())
+    err = np.abs(gpu - expect).max(axis=2)
+    print(f"linear field, {integration}: worst pixel {err.max() * 255:.2f}/255, "
+          f"RMSE {float(np.sqrt(((gpu - expect) ** 2).mean())):.4f}")
+    assert (rgba[..., 3] > 0.1).sum() > 0.1 * w * h  # the box shows
+    assert err.max() <= LINEAR_FIELD_MAX, err.max() * 255
+
+
+def test_opaque_plane_stops_rays_at_its_closed_form_depth():
+    """An opaque plane through the box [0, 2]^3, larger than the view, drawn
+    without lighting: each ray's volume chord ends where the ray meets the
+    plane (ray-plane intersection in closed form, not the depth buffer read
+    back), and the pixel is the box's alpha over the plane's colour. The
+    depth the mapper reads is 24-bit: at these distances that moves an
+    alpha by about 1e-4."""
+    from vtkmodules.vtkFiltersSources import vtkPlaneSource
+    from test_reference_render import camera_rays, constant_property
+    out = build(M.hex_block(2, 2, 2))[0].GetOutput()
+    a, rgb, unit = 0.3, np.array([1.0, 0.5, 0.25]), 0.5
+    prop = constant_property(a, tuple(rgb), unit)
+    ren = camera(vtkRenderer(), (5.0, -4.0, 3.0), (1.0, 1.0, 1.0), clip=(0.5, 50.0))
+    ren.SetBackground(0.1, 0.2, 0.3)
+    # Tilted from the view direction, so that the depth varies over the
+    # picture; 20 x 20, so that it fills the view.
+    normal = np.array([4.0, -5.0, 2.0]) / np.linalg.norm([4.0, -5.0, 2.0]) + np.array([0.4, 0.0, 0.0])
+    centre, normal = np.array([1.0, 1.0, 1.0]), normal / np.linalg.norm(normal)
+    u = np.cross(normal, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    plane = vtkPlaneSource()
+    plane.SetOrigin(*(centre - 10 * u - 10 * v))
+    plane.SetPoint1(*(centre + 10 * u - 10 * v))
+    plane.SetPoint2(*(centre - 10 * u + 10 * v))
+    pm = vtkPolyDataMapper()
+    pm.SetInputConnection(plane.GetOutputPort())
+    actor = vtkActor()
+    actor.SetMapper(pm)
+    plane_rgb = np.array([0.9, 0.8, 0.1])
+    actor.GetProperty().SetColor(*plane_rgb)
+    actor.GetProperty().LightingOff()
+    w, h = 64, 48
+    gpu, mapper, _ = scene.gpu_image(out, ren, prop, w, h, "cscalar", "cell", extra_props=[actor])
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    from fltest import box_chord
+    expect = np.empty((h, w, 3))
+    ignored = np.empty((h, w, 3))
+    for j in range(h):
+        for i in range(w):
+            o, d = np.asarray(origins[j, i]), np.asarray(dirs[j, i])
+            t_plane = float(np.dot(centre - o, normal) / np.dot(d, normal))
+            assert t_plane > 0.0  # the plane fills the view
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ta, tb = (0.0 - o) / d, (2.0 - o) / d
+            t0 = max(np.nanmax(np.minimum(ta, tb)), 0.0)
+            t1 = min(np.nanmin(np.maximum(ta, tb)), t_plane)
+            L = max(t1 - t0, 0.0)
+            alpha = 1.0 - (1.0 - a) ** (L / unit)
+            expect[j, i] = alpha * rgb + (1.0 - alpha) * plane_rgb
+            # Rays that ignored the depth would take the whole chord.
+            whole = 1.0 - (1.0 - a) ** ((box_chord(o, d, (0, 0, 0), (2, 2, 2)) or 0.0) / unit)
+            ignored[j, i] = whole * rgb + (1.0 - whole) * plane_rgb
+    err = np.abs(gpu - expect).max(axis=2)
+    print(f"opaque plane: worst pixel {err.max() * 255:.2f}/255")
+    # Part of the box lies in front of the plane and part behind it: the
+    # picture tells the depth from no depth.
+    assert (np.abs(expect - plane_rgb).max(axis=2) > 0.05).sum() > 0.05 * w * h
+    assert (np.abs(ignored - expect).max(axis=2) > 0.05).sum() > 0.05 * w * h
+    assert err.max() <= CLOSED_FORM_MAX, err.max() * 255
+
+
+def test_two_clipping_planes_and_a_seventh_ignored_with_a_warning():
+    """Two planes (x >= 1.2 and y <= 1.5) leave the box [1.2, 2] x [0, 1.5] x
+    [0, 2], whose chords are known in closed form; four copies of them make
+    six, and a seventh (z <= 0.5) is past the limit of six: ignored, with a
+    warning that says so, and the picture stays the two planes' one."""
+    from vtkmodules.vtkCommonDataModel import vtkPlane
+    from test_reference_render import camera_rays, constant_property
+    from fltest import Messages, box_chord
+    out = build(M.hex_block(2, 2, 2))[0].GetOutput()
+    a, rgb, unit = 0.3, np.array([1.0, 0.5, 0.25]), 0.5
+    prop = constant_property(a, tuple(rgb), unit)
+    ren = camera(vtkRenderer(), (5.0, -4.0, 3.0), (1.0, 1.0, 1.0), clip=(0.01, 50.0))
+    ren.SetBackground(0.1, 0.2, 0.3)
+    w, h = 64, 48
+    volume = vtkVolume()
+    volume.SetProperty(prop)
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, w, h, "cscalar", "cell", volume=volume)
+    messages = Messages(mapper)
+
+    def plane(origin, normal):
+        p = vtkPlane()
+        p.SetOrigin(*origin)
+        p.SetNormal(*normal)
+        return p
+
+    for _ in range(3):
+        mapper.AddClippingPlane(plane((1.2, 1.0, 1.0), (1.0, 0.0, 0.0)))
+        mapper.AddClippingPlane(plane((1.0, 1.5, 1.0), (0.0, -1.0, 0.0)))
+    mapper.AddClippingPlane(plane((1.0, 1.0, 0.5), (0.0, 0.0, -1.0)))
+    win.Render()
+    gpu = scene.grab_rgb(win)
+    assert any("only the first 6 of 7 clipping planes" in m for m in messages.warnings), messages.warnings
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    background = np.array(ren.GetBackground())
+    expect = np.empty((h, w, 3))
+    for j in range(h):
+        for i in range(w):
+            L = box_chord(origins[j, i], dirs[j, i], (1.2, 0.0, 0.0), (2.0, 1.5, 2.0)) or 0.0
+            alpha = 1.0 - (1.0 - a) ** (L / unit)
+            expect[j, i] = alpha * rgb + (1.0 - alpha) * background
+    err = np.abs(gpu - expect).max(axis=2)
+    print(f"two clipping planes: worst pixel {err.max() * 255:.2f}/255")
+    assert (np.abs(expect - background).max(axis=2) > 0.05).sum() > 0.05 * w * h
     assert err.max() <= CLOSED_FORM_MAX, err.max() * 255
 
 
