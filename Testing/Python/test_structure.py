@@ -15,6 +15,7 @@ from vtkmodules.vtkCommonDataModel import (
     VTK_HEXAGONAL_PRISM,
     VTK_HEXAHEDRON,
     VTK_PENTAGONAL_PRISM,
+    VTK_PIXEL,
     VTK_POLYHEDRON,
     VTK_PYRAMID,
     VTK_TETRA,
@@ -84,6 +85,40 @@ def loops_visit_their_cells(a):
             assert visited == expected[cell]
 
 
+def _cyclic(ids):
+    """A polygon's vertex cycle up to rotation and reversal."""
+    ids = [int(i) for i in ids]
+    forms = []
+    for seq in (ids, ids[::-1]):
+        forms += [tuple(seq[k:] + seq[:k]) for k in range(len(seq))]
+    return min(forms)
+
+
+def faces_match_vtk(grid, a):
+    """Each cell's faces in the structure (by their Cells entries, which
+    loops_visit_their_cells ties to the link loops) are the faces VTK's own
+    cell classes give (vtkCell::GetFace), vertex cycle for vertex cycle up to
+    rotation and reversal: the structure's polygons checked against VTK's
+    model of the cell, not against the builder's."""
+    offsets, ids, cells = a["offsets"], a["ids"], a["cells"]
+    ours = {}
+    for f, (front, back) in enumerate(cells):
+        poly = _cyclic(ids[offsets[f]:offsets[f + 1]])
+        for c in (front, back):
+            if c >= 0:
+                ours.setdefault(int(c), []).append(poly)
+    def cycle(face):
+        ids = [face.GetPointId(k) for k in range(face.GetNumberOfPoints())]
+        # A voxel's faces are vtkPixels, whose points are in lattice order
+        # (0, 1, 2, 3 = (0,0), (1,0), (0,1), (1,1)), not around the polygon.
+        return [ids[0], ids[1], ids[3], ids[2]] if face.GetCellType() == VTK_PIXEL else ids
+
+    for c in range(grid.GetNumberOfCells()):
+        cell = grid.GetCell(c)
+        theirs = sorted(_cyclic(cycle(cell.GetFace(i))) for i in range(cell.GetNumberOfFaces()))
+        assert sorted(ours.get(c, [])) == theirs, f"cell {c}: faces differ from VTK's"
+
+
 def centroid_side(grid, a):
     """Signed distance of each face's front cell centroid to the face plane."""
     pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float) - a["origin"]
@@ -114,6 +149,7 @@ def test_single_cell(cell_type):
     assert np.allclose(np.linalg.norm(a["planes"][:, :3], axis=1), 1.0)
     assert np.all(centroid_side(out, a) > 0)  # planes face their cell
     loops_visit_their_cells(a)
+    faces_match_vtk(grid, a)
     # A ray through the cell's vertex mean along x crosses exactly this
     # cell, and its length matches the cell's extent along that line (convex
     # cell), as the brute-force intersection of VTK's triangulated boundary
@@ -162,6 +198,7 @@ def test_generated_meshes(name, make):
     assert abs(refs - (2 * f.GetNumberOfFaces() - f.GetNumberOfBoundaryFaces())) < 0.5
     a = arrays(f.GetOutput())
     loops_visit_their_cells(a)
+    faces_match_vtk(grid, a)
     assert np.all(centroid_side(f.GetOutput(), a) > 0)
     if name == "voronoi":
         assert f.GetMinimumFacesPerCell() >= 4 and f.GetMaximumFacesPerCell() >= 12
@@ -189,6 +226,7 @@ def test_openfoam_flange_default_dataset():
     nonconvex_faces = (a["flags"] & 0b1100) != 0
     assert nonconvex_faces.any() and not nonconvex_faces.all()
     loops_visit_their_cells(a)
+    faces_match_vtk(grid, a)
     stats = f.GetOutput().GetFieldData().GetArray("FaceLinked.Statistics")
     names = [stats.GetComponentName(i) for i in range(stats.GetNumberOfComponents())]
     assert names[:3] == ["Cells", "SkippedCells", "Faces"]
