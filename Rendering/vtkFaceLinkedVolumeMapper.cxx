@@ -274,6 +274,13 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   bool RayPassToImage(vtkOpenGLRenderWindow* rw, const int size[2], std::string& error);
   void ReadImage(vtkOpenGLRenderWindow* rw, std::vector<float>& pixels);
   bool CompositeImage(vtkOpenGLRenderWindow* rw, std::string& error);
+  // AutoAdjustSampleDistances: the distance for this render.
+  float AdjustImageSampleDistance(vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol) const;
+  // Magenta rays in the viewport read before and after the pass, or in the
+  // subsampled image.
+  static void CountGivenUpRays(const std::vector<unsigned char>& before,
+    const std::vector<unsigned char>& after, const std::vector<float>& image, vtkIdType& incomplete,
+    vtkIdType& overBudget);
   std::vector<vtkTextureObject*> BoundTextures;
 };
 
@@ -1025,6 +1032,50 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
   return true;
 }
 
+float vtkFaceLinkedVolumeMapper::vtkInternals::AdjustImageSampleDistance(
+  vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol) const
+{
+  // vtkUnstructuredGridVolumeRayCastMapper's rule: the image's pixel count
+  // scales the time, so the distance goes with the square root of the
+  // ratio of the last time to the allocated one. No time yet (a first
+  // render) or no allocation: the minimum.
+  const double last = this->LastRenderTime(ren, vol);
+  const double allocated = vol->GetAllocatedRenderTime();
+  const double factor =
+    last > 0.0 && allocated > 0.0 && std::isfinite(allocated) ? std::sqrt(last / allocated) : 0.0;
+  return static_cast<float>(
+    std::min<double>(std::max<double>(self->ImageSampleDistance * factor, self->MinimumImageSampleDistance),
+      self->MaximumImageSampleDistance));
+}
+
+void vtkFaceLinkedVolumeMapper::vtkInternals::CountGivenUpRays(const std::vector<unsigned char>& before,
+  const std::vector<unsigned char>& after, const std::vector<float>& image, vtkIdType& incomplete,
+  vtkIdType& overBudget)
+{
+  // (255, 0, 255) where the walk failed, (255, 1, 255) where the ray ran out
+  // of llvmpipe's loop budget. In the viewport only pixels this pass turned
+  // magenta count: another volume's given-up rays may be magenta already.
+  const auto magenta = [](const unsigned char* p) { return p[0] == 255 && p[1] <= 1 && p[2] == 255; };
+  for (std::size_t i = 0; i + 3 < after.size() && i + 3 < before.size(); i += 4)
+  {
+    if (magenta(&after[i]) && !magenta(&before[i]))
+    {
+      ++incomplete;
+      overBudget += after[i + 1] == 1 ? 1 : 0;
+    }
+  }
+  // The subsampled image holds exactly what the shader wrote: (1, 0, 1, 1)
+  // or (1, 1/255, 1, 1).
+  for (std::size_t i = 0; i + 3 < image.size(); i += 4)
+  {
+    if (image[i] == 1.0f && image[i + 1] < 1.5f / 255.0f && image[i + 2] == 1.0f && image[i + 3] == 1.0f)
+    {
+      ++incomplete;
+      overBudget += image[i + 1] > 0.5f / 255.0f ? 1 : 0;
+    }
+  }
+}
+
 void vtkFaceLinkedVolumeMapper::vtkInternals::ReadColor(
   vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels)
 {
@@ -1152,15 +1203,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   if (this->AutoAdjustSampleDistances)
   {
-    const double last = in.LastRenderTime(ren, vol);
-    const double allocated = vol->GetAllocatedRenderTime();
-    // No time yet (a first render) or no allocation: the minimum.
-    const double factor = last > 0.0 && allocated > 0.0 && std::isfinite(allocated)
-      ? std::sqrt(last / allocated)
-      : 0.0;
-    this->ImageSampleDistance = static_cast<float>(std::min<double>(
-      std::max<double>(this->ImageSampleDistance * factor, this->MinimumImageSampleDistance),
-      this->MaximumImageSampleDistance));
+    this->ImageSampleDistance = in.AdjustImageSampleDistance(this, ren, vol);
   }
   const int image[2] = { std::max(1, static_cast<int>(vp.Width / this->ImageSampleDistance)),
     std::max(1, static_cast<int>(vp.Height / this->ImageSampleDistance)) };
@@ -1219,33 +1262,13 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
   }
 
-  // 7. The rays the shader gave up on: (255, 0, 255) where the walk failed,
-  // (255, 1, 255) where the ray ran out of llvmpipe's loop budget.
+  // 7. The rays the shader gave up on.
   this->NumberOfIncompleteRays = 0;
   this->NumberOfRaysOverLoopBudget = 0;
   if (count)
   {
-    // Only pixels this pass turned magenta count: another volume's given-up
-    // rays may be magenta already.
-    const auto magenta = [](const unsigned char* p) { return p[0] == 255 && p[1] <= 1 && p[2] == 255; };
-    for (std::size_t i = 0; i < after.size(); i += 4)
-    {
-      if (magenta(&after[i]) && !magenta(&before[i]))
-      {
-        ++this->NumberOfIncompleteRays;
-        this->NumberOfRaysOverLoopBudget += after[i + 1] == 1 ? 1 : 0;
-      }
-    }
-    // The image holds exactly what the shader wrote: magenta is (1, 0, 1, 1)
-    // or (1, 1/255, 1, 1).
-    for (std::size_t i = 0; i < rays.size(); i += 4)
-    {
-      if (rays[i] == 1.0f && rays[i + 1] < 1.5f / 255.0f && rays[i + 2] == 1.0f && rays[i + 3] == 1.0f)
-      {
-        ++this->NumberOfIncompleteRays;
-        this->NumberOfRaysOverLoopBudget += rays[i + 1] > 0.5f / 255.0f ? 1 : 0;
-      }
-    }
+    vtkInternals::CountGivenUpRays(before, after, rays, this->NumberOfIncompleteRays,
+      this->NumberOfRaysOverLoopBudget);
     const vtkIdType walkFailures = this->NumberOfIncompleteRays - this->NumberOfRaysOverLoopBudget;
     if (walkFailures > 0)
     {

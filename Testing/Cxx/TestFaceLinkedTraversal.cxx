@@ -259,6 +259,80 @@ int RunConcaveCells()
   return 0;
 }
 
+// PackForGPU's records read back against the structure they pack, field by
+// field as FaceLinkedGPULayout.h documents them: links, flags and vertex
+// offsets (with the sentinel), planes (a fanned face: its fan's centre),
+// every kept polygon's points in float, and a BVH that holds each boundary
+// face once in a leaf whose box holds its vertices.
+int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStructure& s,
+  const GPUStructure& g, bool allPolygons)
+{
+  const std::size_t nf = s.NumberOfFaces();
+  CHECK(g.Planes.size() == nf && g.Topology.size() == nf + 1);
+  CHECK(g.Topology[nf].FrontLink == NoFace && g.Topology[nf].FirstVertex == g.VertexIds.size());
+  for (std::size_t f = 0; f < nf; ++f)
+  {
+    const GPUFaceTopology& t = g.Topology[f];
+    CHECK(t.FrontLink == s.FrontLink[f] && t.BackLink == s.BackLink[f] && t.Flags == s.Flags[f]);
+    const GPUFacePlane& p = g.Planes[f];
+    const glm::dvec4 want = (s.Flags[f] & Fanned)
+      ? glm::dvec4(tracer.FanCentre(static_cast<FaceId>(f)), 0.0)
+      : s.Planes[f];
+    CHECK(p.Nx == static_cast<float>(want.x) && p.Ny == static_cast<float>(want.y) &&
+      p.Nz == static_cast<float>(want.z) && p.D == static_cast<float>(want.w));
+    const std::size_t n = static_cast<std::size_t>(s.VertexOffsets[f + 1] - s.VertexOffsets[f]);
+    const std::size_t kept = g.Topology[f + 1].FirstVertex - t.FirstVertex;
+    // A face keeps all of its polygon or none of it; the compact layout
+    // drops only interior faces of planar convex cells.
+    CHECK(kept == n || (kept == 0 && !allPolygons && !s.IsBoundary(static_cast<FaceId>(f)) &&
+                         !(s.Flags[f] & (Fanned | FrontCellNonConvex | BackCellNonConvex))));
+    for (std::size_t k = 0; k < kept; ++k)
+    {
+      const std::uint32_t id = g.VertexIds[t.FirstVertex + k];
+      CHECK(id < g.Points.size());
+      const glm::dvec3 x = tracer.LocalPoint(s.VertexIds[s.VertexOffsets[f] + k]);
+      const GPUPoint& q = g.Points[id];
+      CHECK(q.X == static_cast<float>(x.x) && q.Y == static_cast<float>(x.y) &&
+        q.Z == static_cast<float>(x.z));
+      // The full layout keeps the grid's point numbering (point scalars
+      // index it).
+      CHECK(!allPolygons || static_cast<std::int64_t>(id) == s.VertexIds[s.VertexOffsets[f] + k]);
+    }
+  }
+  std::vector<int> seen(nf, 0);
+  for (std::size_t i = 0; i < g.BVHNodes.size(); ++i)
+  {
+    const GPUBVHNode& node = g.BVHNodes[i];
+    if (node.Count == 0.0f)
+    {
+      CHECK(node.First > static_cast<float>(i) && node.First < static_cast<float>(g.BVHNodes.size()));
+      continue;
+    }
+    for (std::size_t j = static_cast<std::size_t>(node.First);
+         j < static_cast<std::size_t>(node.First + node.Count); ++j)
+    {
+      CHECK(j < g.BVHFaces.size());
+      const FaceId f = g.BVHFaces[j];
+      CHECK(f < nf && s.IsBoundary(f));
+      ++seen[f];
+      for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
+      {
+        const glm::dvec3 x = tracer.LocalPoint(s.VertexIds[k]);
+        const double pad = 1e-6 * tracer.Diagonal();
+        CHECK(x.x >= node.LoX - pad && x.y >= node.LoY - pad && x.z >= node.LoZ - pad);
+        CHECK(x.x <= node.HiX + pad && x.y <= node.HiY + pad && x.z <= node.HiZ + pad);
+      }
+    }
+  }
+  for (std::size_t f = 0; f < nf; ++f)
+  {
+    CHECK(seen[f] == (s.IsBoundary(static_cast<FaceId>(f)) ? 1 : 0));
+  }
+  CHECK(g.Bytes() == g.Planes.size() * 16 + g.Topology.size() * 16 + g.VertexIds.size() * 4 +
+      g.Points.size() * 16 + g.BVHNodes.size() * 32 + g.BVHFaces.size() * 4);
+  return 0;
+}
+
 // The GPU's compact layout for cell scalars keeps the polygons of only the
 // faces the walk's rules read (FaceLinkedGPULayout.cxx): the float walk
 // over it must be the walk over all polygons, segment for segment, on a
@@ -292,6 +366,8 @@ int RunCompactLayout()
   GPUStructure all, compact;
   CHECK(PackForGPU(tracer, true, all));
   CHECK(PackForGPU(tracer, false, compact));
+  CHECK(RecordsMatchStructure(tracer, s, all, true) == 0);
+  CHECK(RecordsMatchStructure(tracer, s, compact, false) == 0);
   std::int64_t fanned = 0, without = 0;
   for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
   {
