@@ -156,7 +156,9 @@ public:
    * drags (ParaView's view asks for 5 frames per second) and lowers it for
    * the still frame (1e-4 in VTK, 0.002 in ParaView), whose allocated time
    * then gives the minimum distance, 1: full resolution. The first render
-   * of a volume, with no time yet, uses the minimum.
+   * of a volume, with no time yet, uses the minimum. Below 1 the image is
+   * larger than the viewport and drawn with the same linear filter, which
+   * averages at most 2 x 2 rays per pixel.
    */
   vtkSetClampMacro(ImageSampleDistance, float, 0.1f, 100.0f);
   vtkGetMacro(ImageSampleDistance, float);

@@ -19,7 +19,10 @@ For each dataset and image size it renders the same camera and transfer
 function with:
   - the face-linked mapper in every mode: CellConstant (on the cell field),
     SegmentLinear pre-integrated and sampled, MeanValue sampled and
-    pre-integrated; sampled modes at several steps (first size only);
+    pre-integrated; sampled modes at several steps (first size only); the
+    default mode at ImageSampleDistance 2 (the interactive frame) and with an
+    opaque transfer function (every ray ends in its first cell: the cost of
+    the rays' set-up, reported as a share of the default frame);
   - vtkProjectedTetrahedraMapper, vtkUnstructuredGridVolumeRayCastMapper
     (Bunyk) and vtkUnstructuredGridVolumeZSweepMapper on the
     vtkDataSetTriangleFilter output (they need tetrahedra).

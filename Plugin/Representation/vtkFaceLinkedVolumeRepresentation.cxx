@@ -190,11 +190,6 @@ void vtkFaceLinkedVolumeRepresentation::SetMaximumImageSampleDistance(double d)
   this->MarkModified();
 }
 
-void vtkFaceLinkedVolumeRepresentation::GetLastImageSize(int size[2])
-{
-  this->FaceLinkedMapper->GetLastImageSize(size);
-}
-
 void vtkFaceLinkedVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);

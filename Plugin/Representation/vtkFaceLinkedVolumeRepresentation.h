@@ -49,12 +49,6 @@ public:
   void SetMaximumImageSampleDistance(double d);
   ///@}
 
-  /**
-   * The size of the image the mapper cast its rays into in the last render
-   * (the viewport's, or smaller while subsampling): for tests.
-   */
-  void GetLastImageSize(int size[2]);
-
   int ProcessViewRequest(vtkInformationRequestKey* request, vtkInformation* inInfo,
     vtkInformation* outInfo) override;
 
