@@ -185,6 +185,16 @@ def compare(gpu, cpu, ties=False):
     return float(np.sqrt((best ** 2).mean())), float(np.percentile(best_key, 99.9)), float(best_key.max())
 
 
+# The GPU picture against the CPU reference (compare): RMSE below
+# GPU_CPU_RMSE and a 99.9th-percentile pixel below GPU_CPU_P999. Measured on
+# llvmpipe over every scene and mode here: RMSE at most 0.0019, 99.9th
+# percentile at most 0.0053 (8-bit output alone gives an RMSE of about
+# 0.0012 and a worst pixel near 1.4/255). The bounds were 0.006 and 0.08
+# (20/255) before: loose enough to let a systematic error of a few 1/255
+# or a visibly wrong 0.1 % of the pixels pass.
+GPU_CPU_RMSE = 0.003
+GPU_CPU_P999 = 0.012
+
 # A picture matches its baseline with an RMSE below BASELINE_RMSE and at most
 # BASELINE_OFF_SHARE of its pixels off by more than 4/255 in a channel.
 # Measured against the baselines on this machine: RMSE at most 0.0024, no
@@ -264,8 +274,8 @@ def test_scene_matches_cpu_reference_and_baseline(name, tmp_path):
           f"{mapper.GetBytesPerFace():.1f} GPU bytes/face")
     # 8-bit output alone gives RMSE ~0.0012; float32 and the tabulated
     # transfer function add a little; a few pixels may take another path.
-    assert rmse < 0.006
-    assert p999 < 0.08
+    assert rmse < GPU_CPU_RMSE
+    assert p999 < GPU_CPU_P999
     assert (np.abs(gpu - scene.composite_over(np.zeros((H, W, 4)), ren.GetBackground())).max(axis=2)
             > 0.05).sum() > 0.05 * W * H  # the volume is in the picture
     regression(win, name, tmp_path)
@@ -344,7 +354,7 @@ def test_opaque_geometry_stops_rays(tmp_path):
     cpu = rgba[..., :3] + (1.0 - rgba[..., 3:4]) * opaque
     rmse, p999, worst = compare(gpu, cpu)
     print(f"opaque: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}")
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
     # Without the depth the volume behind the box would show: make sure the
     # test can tell.
     image2, _ = scene.reference_image(out, ren, prop, W, H, "pscalar", "point")
@@ -408,7 +418,7 @@ def test_volume_matrix_and_two_volumes():
     cpu = scene.composite_over(ra + rb, ren.GetBackground())
     rmse, p999, _ = compare(both, cpu)
     print(f"two volumes: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}")
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
     assert rb[..., 3].max() > 0.2 and ra[..., 3].max() > 0.2
 
 
@@ -486,7 +496,7 @@ def test_many_rays_complete(name):
     cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
     rmse, p999, worst = compare(gpu, cpu, ties=name == "lattice_rays")
     print(f"{name} at 400x300: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, max {worst:.4f}")
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
 
 
 def render_and_compare(out, prop, ren, array, assoc, w=W, h=H):
@@ -507,7 +517,7 @@ def test_extreme_clipping_range():
         (rmse, p999, _), mapper, _ = render_and_compare(out, prop, ren, array, assoc)
         print(f"clip ratio 1e8: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}")
         assert mapper.GetNumberOfIncompleteRays() == 0
-        assert rmse < 0.006 and p999 < 0.08
+        assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
 
 
 def test_ray_with_a_hundred_entries():
@@ -523,7 +533,7 @@ def test_ray_with_a_hundred_entries():
     ren = camera(vtkRenderer(), (-10.0, 0.5, 0.5), (0.0, 0.5, 0.5), clip=(1.0, 500.0), angle=8.0)
     (rmse, p999, _), mapper, _ = render_and_compare(out, prop, ren, "cscalar", "cell", 64, 48)
     assert mapper.GetNumberOfIncompleteRays() == 0
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
 
 
 def test_clamping_off_and_gray_transfer_functions():
@@ -541,7 +551,7 @@ def test_clamping_off_and_gray_transfer_functions():
     prop.SetScalarOpacity(op)
     (rmse, p999, _), _, _ = render_and_compare(out, prop, ren, "pscalar", "point")
     print(f"clamping off: RMSE {rmse:.4f}")
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
     gray = vtkPiecewiseFunction()
     gray.AddPoint(0.0, 0.1)
     gray.AddPoint(1.0, 1.0)
@@ -550,7 +560,7 @@ def test_clamping_off_and_gray_transfer_functions():
     ren.RemoveAllViewProps()  # gpu_image adds a volume each time
     (rmse, p999, _), _, _ = render_and_compare(out, prop, ren, "pscalar", "point")
     print(f"gray transfer function: RMSE {rmse:.4f}")
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
 
 
 def test_new_scalar_values_update_the_image_without_a_geometry_upload():
@@ -566,7 +576,7 @@ def test_new_scalar_values_update_the_image_without_a_geometry_upload():
     assert np.abs(gpu1 - gpu0).max() > 0.1
     image, _ = scene.reference_image(out, ren, prop, 64, 48, "pscalar", "point")
     cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
-    assert compare(gpu1, cpu)[0] < 0.006
+    assert compare(gpu1, cpu)[0] < GPU_CPU_RMSE
 
 
 def test_incomplete_rays_are_counted_per_mapper():
@@ -638,7 +648,7 @@ def test_clipping_planes():
     cpu = scene.composite_over(rgba, ren.GetBackground())
     rmse, p999, _ = compare(gpu, cpu)
     print(f"clipping plane: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}")
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
     origins, dirs, _ = camera_rays(ren.GetActiveCamera(), 64, 48)
     err = 0.0
     for j in range(48):
@@ -926,8 +936,8 @@ def test_mode_matches_cpu_reference(name, interpolation, integration):
     rmse, p999, worst = compare(gpu, cpu)
     print(f"{name} {interpolation} {integration}: RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, "
           f"max {worst:.4f}")
-    assert rmse < 0.006
-    assert p999 < 0.08
+    assert rmse < GPU_CPU_RMSE
+    assert p999 < GPU_CPU_P999
     # Two empty images would agree too: the volume must be in the picture.
     background = np.asarray(ren.GetBackground())
     assert (np.abs(gpu - background).max(axis=2) > 0.05).sum() > 0.05 * w * h
@@ -1138,7 +1148,7 @@ def test_subsampled_image_matches_the_upsampled_reference(distance, offset):
     print(f"ImageSampleDistance {distance}{' (offset viewport)' if offset else ''}: RMSE {rmse:.4f}, "
           f"99.9th percentile {p999:.4f}, max {worst:.4f}")
     # The bounds of test_scene_matches_cpu_reference_and_baseline.
-    assert rmse < 0.006 and p999 < 0.08
+    assert rmse < GPU_CPU_RMSE and p999 < GPU_CPU_P999
     assert (np.abs(gpu - background).max(axis=2) > 0.05).sum() > 0.05 * W * H
     # The full-resolution reference is further away: the test sees the
     # subsampling (and a pass that ignored the distance would fail).
