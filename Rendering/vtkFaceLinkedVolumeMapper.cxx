@@ -242,6 +242,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   std::size_t GridBytes = 0; ///< the grid's buffers (not the transfer function)
   // Bounds of the finite points (GetBounds), and when they were computed.
   double WarnedSample = 0.0; ///< the SampleDistance last warned about
+  int WarnedPlanes = 0;      ///< the number of clipping planes last seen
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
   vtkMTimeType BoundsTime = 0;
   const void* BoundsFor = nullptr;
@@ -794,11 +795,14 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
       planes[4 * count + 3] = static_cast<float>(d);
       ++count;
     }
-    if (collection && collection->GetNumberOfItems() > 6)
+    // Once per change of the number of planes, not every frame.
+    const int given = collection ? collection->GetNumberOfItems() : 0;
+    if (given > 6 && given != this->WarnedPlanes)
     {
-      vtkWarningWithObjectMacro(self, << "only the first 6 of " << collection->GetNumberOfItems()
-                                       << " clipping planes are used");
+      vtkWarningWithObjectMacro(
+        self, << "only the first 6 of " << given << " clipping planes are used");
     }
+    this->WarnedPlanes = given;
     program->SetUniformi("uNumberOfClippingPlanes", count);
     if (count > 0)
     {

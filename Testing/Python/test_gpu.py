@@ -895,6 +895,10 @@ def test_two_clipping_planes_and_a_seventh_ignored_with_a_warning():
     win.Render()
     gpu = scene.grab_rgb(win)
     assert any("only the first 6 of 7 clipping planes" in m for m in messages.warnings), messages.warnings
+    # Said once, not every frame.
+    warned = len(messages.warnings)
+    win.Render()
+    assert len(messages.warnings) == warned, messages.warnings
     assert mapper.GetNumberOfIncompleteRays() == 0
     origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
     background = np.array(ren.GetBackground())
