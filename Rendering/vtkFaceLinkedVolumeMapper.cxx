@@ -84,6 +84,32 @@ const std::string& FragmentShader()
   return source;
 }
 
+// A full-screen-quad program with fragment shader fs, bound, and its VAO
+// prepared for it (again only when the shader cache returns another
+// program); nullptr with `error` naming `what` otherwise.
+vtkShaderProgram* ReadyQuadProgram(vtkOpenGLRenderWindow* rw, const char* fs,
+  vtkOpenGLVertexArrayObject* vao, vtkShaderProgram*& prepared, const char* what, std::string& error)
+{
+  const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
+  vtkShaderProgram* program = rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), fs, "");
+  if (!program)
+  {
+    error = std::string(what) + " does not compile or link (see the error above)";
+    return nullptr;
+  }
+  if (prepared != program)
+  {
+    vao->ReleaseGraphicsResources();
+    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, vao, program))
+    {
+      error = std::string("cannot prepare the full-screen quad of ") + what;
+      return nullptr;
+    }
+    prepared = program;
+  }
+  return program;
+}
+
 } // namespace
 
 namespace
@@ -283,6 +309,14 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     const std::vector<unsigned char>& after, const std::vector<float>& image, vtkIdType& incomplete,
     vtkIdType& overBudget);
   std::vector<vtkTextureObject*> BoundTextures;
+  void ReleaseBoundTextures()
+  {
+    for (vtkTextureObject* t : this->BoundTextures)
+    {
+      t->Deactivate();
+    }
+    this->BoundTextures.clear();
+  }
 };
 
 vtkFaceLinkedVolumeMapper::vtkFaceLinkedVolumeMapper()
@@ -698,23 +732,11 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   const Viewport& vp, facelinked::InterpolationMode mode, bool preIntegrated, std::string& error)
 {
   const double unitDistance = vol->GetProperty()->GetScalarOpacityUnitDistance(0);
-  const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
-  vtkShaderProgram* program =
-    rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), FragmentShader().c_str(), "");
+  vtkShaderProgram* program = ReadyQuadProgram(rw, FragmentShader().c_str(), this->VAO,
+    this->PreparedProgram, "the face-linked ray-casting shader", error);
   if (!program)
   {
-    error = "the face-linked ray-casting shader does not compile or link (see the error above)";
     return nullptr;
-  }
-  if (this->PreparedProgram != program)
-  {
-    this->VAO->ReleaseGraphicsResources();
-    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, this->VAO, program))
-    {
-      error = "cannot prepare the full-screen quad";
-      return nullptr;
-    }
-    this->PreparedProgram = program;
   }
 
   // The pixel rays: near- and far-plane points as affine functions of NDC
@@ -911,11 +933,7 @@ void vtkFaceLinkedVolumeMapper::vtkInternals::RayPass(vtkOpenGLRenderWindow* rw,
   this->VAO->Bind();
   vtkOpenGLRenderUtilities::DrawFullScreenQuad();
   this->VAO->Release();
-  for (vtkTextureObject* t : this->BoundTextures)
-  {
-    t->Deactivate();
-  }
-  this->BoundTextures.clear();
+  this->ReleaseBoundTextures();
 }
 
 bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPassToImage(
@@ -971,11 +989,7 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPassToImage(
     this->VAO->Release();
   }
   state->PopDrawFramebufferBinding();
-  for (vtkTextureObject* t : this->BoundTextures)
-  {
-    t->Deactivate();
-  }
-  this->BoundTextures.clear();
+  this->ReleaseBoundTextures();
   return true;
 }
 
@@ -999,22 +1013,11 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
                                 "uniform sampler2D uImage;\n"
                                 "//VTK::Output::Dec\n"
                                 "void main() { gl_FragData[0] = texture(uImage, texCoord); }\n";
-  const std::string vs = vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader();
-  vtkShaderProgram* program = rw->GetShaderCache()->ReadyShaderProgram(vs.c_str(), fs, "");
+  vtkShaderProgram* program = ReadyQuadProgram(rw, fs, this->CompositeVAO, this->CompositeProgram,
+    "the shader that draws the subsampled image", error);
   if (!program)
   {
-    error = "the shader that draws the subsampled image does not compile or link";
     return false;
-  }
-  if (this->CompositeProgram != program)
-  {
-    this->CompositeVAO->ReleaseGraphicsResources();
-    if (!vtkOpenGLRenderUtilities::PrepFullScreenVAO(rw, this->CompositeVAO, program))
-    {
-      error = "cannot prepare the full-screen quad of the subsampled image";
-      return false;
-    }
-    this->CompositeProgram = program;
   }
   this->ImageTexture->Activate();
   program->SetUniformi("uImage", this->ImageTexture->GetTextureUnit());

@@ -680,12 +680,28 @@ CLOSED_FORM_CASES = {
 }
 
 
+def box_closed_form(ren, w, h, lo, hi, a, rgb, unit):
+    """The picture of the box [lo, hi] with constant opacity a (per unit)
+    and colour rgb over the renderer's background, from each pixel ray's
+    exact chord (fltest.box_chord, rays from the camera's parameters)."""
+    from test_reference_render import camera_rays
+    from fltest import box_chord
+    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
+    background = np.array(ren.GetBackground())
+    expect = np.empty((h, w, 3))
+    for j in range(h):
+        for i in range(w):
+            L = box_chord(origins[j, i], dirs[j, i], lo, hi) or 0.0
+            alpha = 1.0 - (1.0 - a) ** (L / unit)
+            expect[j, i] = alpha * np.asarray(rgb) + (1.0 - alpha) * background
+    return expect
+
+
 @pytest.mark.parametrize("case", sorted(CLOSED_FORM_CASES))
 @pytest.mark.parametrize("assoc", ["point", "cell"])
 def test_gpu_box_against_closed_form(case, assoc):
     from vtkmodules.vtkCommonDataModel import vtkPlane
-    from test_reference_render import camera_rays, constant_property
-    from fltest import box_chord
+    from test_reference_render import constant_property
     position, focal, parallel, clip = CLOSED_FORM_CASES[case]
     out = build(M.hex_block(2, 2, 2))[0].GetOutput()  # the box [0, 2]^3
     a, rgb, unit = 0.3, np.array([1.0, 0.5, 0.25]), 0.5
@@ -709,14 +725,8 @@ def test_gpu_box_against_closed_form(case, assoc):
         win.Render()
         gpu = scene.grab_rgb(win)
     assert mapper.GetNumberOfIncompleteRays() == 0
-    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
     background = np.array(ren.GetBackground())
-    expect = np.empty((h, w, 3))
-    for j in range(h):
-        for i in range(w):
-            L = box_chord(origins[j, i], dirs[j, i], lo, (2, 2, 2)) or 0.0
-            alpha = 1.0 - (1.0 - a) ** (L / unit)
-            expect[j, i] = alpha * rgb + (1.0 - alpha) * background
+    expect = box_closed_form(ren, w, h, lo, (2.0, 2.0, 2.0), a, rgb, unit)
     err = np.abs(gpu - expect).max(axis=2)
     print(f"{case}, {assoc}: worst pixel {err.max() * 255:.2f}/255, "
           f"{(err > 1.0 / 255).sum()} of {w * h} off by more than 1/255")
@@ -869,8 +879,8 @@ def test_two_clipping_planes_and_a_seventh_ignored_with_a_warning():
     six, and a seventh (z <= 0.5) is past the limit of six: ignored, with a
     warning that says so, and the picture stays the two planes' one."""
     from vtkmodules.vtkCommonDataModel import vtkPlane
-    from test_reference_render import camera_rays, constant_property
-    from fltest import Messages, box_chord
+    from test_reference_render import constant_property
+    from fltest import Messages
     out = build(M.hex_block(2, 2, 2))[0].GetOutput()
     a, rgb, unit = 0.3, np.array([1.0, 0.5, 0.25]), 0.5
     prop = constant_property(a, tuple(rgb), unit)
@@ -900,14 +910,8 @@ def test_two_clipping_planes_and_a_seventh_ignored_with_a_warning():
     win.Render()
     assert len(messages.warnings) == warned, messages.warnings
     assert mapper.GetNumberOfIncompleteRays() == 0
-    origins, dirs, _ = camera_rays(ren.GetActiveCamera(), w, h)
     background = np.array(ren.GetBackground())
-    expect = np.empty((h, w, 3))
-    for j in range(h):
-        for i in range(w):
-            L = box_chord(origins[j, i], dirs[j, i], (1.2, 0.0, 0.0), (2.0, 1.5, 2.0)) or 0.0
-            alpha = 1.0 - (1.0 - a) ** (L / unit)
-            expect[j, i] = alpha * rgb + (1.0 - alpha) * background
+    expect = box_closed_form(ren, w, h, (1.2, 0.0, 0.0), (2.0, 1.5, 2.0), a, rgb, unit)
     err = np.abs(gpu - expect).max(axis=2)
     print(f"two clipping planes: worst pixel {err.max() * 255:.2f}/255")
     assert (np.abs(expect - background).max(axis=2) > 0.05).sum() > 0.05 * w * h
