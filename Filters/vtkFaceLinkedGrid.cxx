@@ -13,6 +13,7 @@
 #include "vtkUnstructuredGrid.h"
 
 #include <sstream>
+#include <utility>
 
 vtkStandardNewMacro(vtkFaceLinkedGrid);
 
@@ -55,11 +56,12 @@ int vtkFaceLinkedGrid::RequestData(
   }
 
   this->UpdateProgress(0.0);
-  const std::vector<double> points = fla::PointsAsDouble(input);
+  std::vector<double> points = fla::PointsAsDouble(input);
   facelinked::FaceLinkedStructure structure;
   fla::BuildReport report;
   fla::Build(input, points, structure, report,
     [this](double f) { this->UpdateProgress(0.2 + 0.7 * f); }, this->CheckOverlaps);
+  std::vector<double>().swap(points); // the builder's copy; freed before Store's arrays
   this->UpdateProgress(0.9);
   if (!report.Warnings.empty())
   {
@@ -117,7 +119,7 @@ int vtkFaceLinkedGrid::RequestData(
   }
   unsigned long long fingerprint[3];
   fla::Fingerprint(output, fingerprint);
-  fla::Store(structure, st, fingerprint, fd);
+  fla::Store(std::move(structure), st, fingerprint, fd);
   output->SetFieldData(fd);
   this->BuildSucceeded = true;
   this->UpdateProgress(1.0);

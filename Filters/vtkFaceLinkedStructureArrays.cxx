@@ -17,6 +17,7 @@
 #include "vtkUnsignedCharArray.h"
 #include "vtkUnstructuredGrid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -350,51 +351,72 @@ void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3])
   out[2] = h;
 }
 
-void Store(const facelinked::FaceLinkedStructure& s, const facelinked::Statistics& st,
+namespace
+{
+// Frees a vector's memory now (clear() keeps the capacity).
+template <typename T>
+void Release(std::vector<T>& v)
+{
+  std::vector<T>().swap(v);
+}
+} // namespace
+
+void Store(facelinked::FaceLinkedStructure&& s, const facelinked::Statistics& st,
   const unsigned long long fingerprint[3], vtkFieldData* fd)
 {
+  // Each core vector is freed as soon as its array is filled, so that the
+  // peak is the structure plus its largest array, not twice the structure
+  // (issue 12: a 4M-cell build within 3 GB).
   const vtkIdType nf = static_cast<vtkIdType>(s.NumberOfFaces());
   vtkNew<vtkDoubleArray> planes;
   planes->SetName(PlanesName);
   planes->SetNumberOfComponents(4);
   planes->SetNumberOfTuples(nf);
-  vtkNew<vtkTypeUInt32Array> links;
-  links->SetName(LinksName);
-  links->SetNumberOfComponents(2);
-  links->SetNumberOfTuples(nf);
-  vtkNew<vtkUnsignedCharArray> flags;
-  flags->SetName(FlagsName);
-  flags->SetNumberOfTuples(nf);
-  vtkNew<vtkIdTypeArray> cellsArray;
-  cellsArray->SetName(CellsName);
-  cellsArray->SetNumberOfComponents(2);
-  cellsArray->SetNumberOfTuples(nf);
   for (vtkIdType f = 0; f < nf; ++f)
   {
     for (int k = 0; k < 4; ++k)
     {
       planes->SetTypedComponent(f, k, s.Planes[f][k]);
     }
+  }
+  Release(s.Planes);
+  vtkNew<vtkTypeUInt32Array> links;
+  links->SetName(LinksName);
+  links->SetNumberOfComponents(2);
+  links->SetNumberOfTuples(nf);
+  for (vtkIdType f = 0; f < nf; ++f)
+  {
     links->SetTypedComponent(f, 0, s.FrontLink[f]);
     links->SetTypedComponent(f, 1, s.BackLink[f]);
-    flags->SetValue(f, s.Flags[f]);
+  }
+  Release(s.FrontLink);
+  Release(s.BackLink);
+  vtkNew<vtkUnsignedCharArray> flags;
+  flags->SetName(FlagsName);
+  flags->SetNumberOfTuples(nf);
+  std::copy(s.Flags.begin(), s.Flags.end(), flags->GetPointer(0));
+  Release(s.Flags);
+  vtkNew<vtkIdTypeArray> cellsArray;
+  cellsArray->SetName(CellsName);
+  cellsArray->SetNumberOfComponents(2);
+  cellsArray->SetNumberOfTuples(nf);
+  for (vtkIdType f = 0; f < nf; ++f)
+  {
     cellsArray->SetTypedComponent(f, 0, s.FrontCell[f]);
     cellsArray->SetTypedComponent(f, 1, s.BackCell[f]);
   }
+  Release(s.FrontCell);
+  Release(s.BackCell);
   vtkNew<vtkIdTypeArray> offsets;
   offsets->SetName(VertexOffsetsName);
   offsets->SetNumberOfTuples(static_cast<vtkIdType>(s.VertexOffsets.size()));
-  for (std::size_t i = 0; i < s.VertexOffsets.size(); ++i)
-  {
-    offsets->SetValue(static_cast<vtkIdType>(i), s.VertexOffsets[i]);
-  }
+  std::copy(s.VertexOffsets.begin(), s.VertexOffsets.end(), offsets->GetPointer(0));
+  Release(s.VertexOffsets);
   vtkNew<vtkIdTypeArray> vids;
   vids->SetName(VertexIdsName);
   vids->SetNumberOfTuples(static_cast<vtkIdType>(s.VertexIds.size()));
-  for (std::size_t i = 0; i < s.VertexIds.size(); ++i)
-  {
-    vids->SetValue(static_cast<vtkIdType>(i), s.VertexIds[i]);
-  }
+  std::copy(s.VertexIds.begin(), s.VertexIds.end(), vids->GetPointer(0));
+  Release(s.VertexIds);
   vtkNew<vtkDoubleArray> origin;
   origin->SetName(OriginName);
   origin->SetNumberOfComponents(3);

@@ -103,8 +103,9 @@ bool Build(vtkUnstructuredGrid* grid, const std::vector<double>& points,
 /// A hash of the grid's points and cells (3 numbers: points, cells, hash).
 void Fingerprint(vtkUnstructuredGrid* grid, unsigned long long out[3]);
 
-/// Writes the structure and its statistics into fd.
-void Store(const facelinked::FaceLinkedStructure& s, const facelinked::Statistics& st,
+/// Writes the structure and its statistics into fd, consuming the structure:
+/// its vectors are freed one by one as their arrays are filled.
+void Store(facelinked::FaceLinkedStructure&& s, const facelinked::Statistics& st,
   const unsigned long long fingerprint[3], vtkFieldData* fd);
 
 /// Reads the structure from the grid's field data. Returns false, with the

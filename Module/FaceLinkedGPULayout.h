@@ -17,7 +17,10 @@
 // Per vertex reference (4 bytes) and per point (16 bytes), for the polygon
 // tests (ties, non-convex cells, boundary entry) and point scalars; with cell
 // scalars only for the faces that need a polygon test (PackForGPU):
-//   uVertexIds     R32UI     point id
+//   uVertexIds     RGBA32UI  point ids, four per texel: id k is component
+//                            k % 4 of texel k / 4 (so that 4 x
+//                            GL_MAX_TEXTURE_BUFFER_SIZE ids fit; the list is
+//                            padded with zeros to a multiple of 4)
 //   uPoints        RGBA32F   (x, y, z, point scalar or 0)
 // Per face, only for cell scalars (8 bytes):
 //   uFaceCellValues RG32F    (front cell's value, back cell's value)
@@ -73,7 +76,7 @@ struct GPUStructure
 {
   std::vector<GPUFacePlane> Planes;      ///< F
   std::vector<GPUFaceTopology> Topology; ///< F + 1 (sentinel)
-  std::vector<std::uint32_t> VertexIds;
+  std::vector<std::uint32_t> VertexIds;  ///< padded to a multiple of 4
   std::vector<GPUPoint> Points;
   std::vector<GPUBVHNode> BVHNodes;
   std::vector<std::uint32_t> BVHFaces;

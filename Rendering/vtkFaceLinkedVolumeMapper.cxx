@@ -140,13 +140,17 @@ struct GPUBuffer
         ") allows: split the grid (e.g. vtkRedistributeDataSetFilter) or use a larger GPU";
       return false;
     }
-    std::vector<T> padded = data;
-    if (padded.empty())
+    // An empty buffer still gets one texel (a texture buffer needs storage);
+    // a full one is uploaded from `data` itself, never copied (at 16M cells
+    // a copy of the planes alone is 0.8 GB).
+    std::vector<T> placeholder;
+    if (data.empty())
     {
-      padded.resize(comps * 4 / sizeof(T) > 0 ? comps * 4 / sizeof(T) : 1);
+      placeholder.resize(comps * 4 / sizeof(T) > 0 ? comps * 4 / sizeof(T) : 1);
     }
+    const std::vector<T>& upload = data.empty() ? placeholder : data;
     this->Buffer->SetType(vtkOpenGLBufferObject::TextureBuffer);
-    if (!this->Buffer->Upload(padded, vtkOpenGLBufferObject::TextureBuffer))
+    if (!this->Buffer->Upload(upload, vtkOpenGLBufferObject::TextureBuffer))
     {
       error = std::string("cannot upload ") + what;
       return false;
@@ -161,7 +165,7 @@ struct GPUBuffer
       error = std::string("cannot create the texture buffer of ") + what;
       return false;
     }
-    this->Bytes = padded.size() * sizeof(T);
+    this->Bytes = upload.size() * sizeof(T);
     return true;
   }
 
@@ -455,9 +459,17 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   const bool ok =
     this->Planes.Upload(rw, this->Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, error, "face planes", limit) &&
     this->Topology.Upload(rw, this->Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "face links", limit) &&
-    this->VertexIds.Upload(rw, this->Packed.VertexIds, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "vertex ids", limit) &&
+    this->VertexIds.Upload(rw, this->Packed.VertexIds, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "vertex ids", limit) &&
     this->BVHNodes.Upload(rw, this->Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, error, "BVH nodes", limit) &&
     this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit);
+  // The GPU holds them now; only the points stay (UploadScalars writes each
+  // new scalar array into a copy of them). A new mesh or scalar association
+  // packs again from the tracer.
+  std::vector<facelinked::GPUFacePlane>().swap(this->Packed.Planes);
+  std::vector<facelinked::GPUFaceTopology>().swap(this->Packed.Topology);
+  std::vector<std::uint32_t>().swap(this->Packed.VertexIds);
+  std::vector<facelinked::GPUBVHNode>().swap(this->Packed.BVHNodes);
+  std::vector<std::uint32_t>().swap(this->Packed.BVHFaces);
   if (!ok)
   {
     return false;

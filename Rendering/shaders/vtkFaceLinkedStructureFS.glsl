@@ -6,7 +6,7 @@
 
 uniform samplerBuffer uFacePlanes;   // plane (n, d); a fanned face: its fan's centre
 uniform usamplerBuffer uFaceTopology; // front link, back link, flags, first vertex
-uniform usamplerBuffer uVertexIds;
+uniform usamplerBuffer uVertexIds;   // four point ids per texel
 uniform samplerBuffer uPoints;        // (x, y, z, normalised point scalar)
 uniform int uMaxLoop;                 // faces of the largest cell
 uniform float uDiagonal;              // of the grid, local units
@@ -44,6 +44,6 @@ vec3 FanCentre(uint f) { return texelFetch(uFacePlanes, int(f)).xyz; }
 
 uint VertexBegin(uint f) { return Topology(f).w; }
 uint VertexEnd(uint f) { return Topology(f + 1u).w; }
-uint VertexPointId(uint k) { return texelFetch(uVertexIds, int(k)).x; }
+uint VertexPointId(uint k) { return texelFetch(uVertexIds, int(k >> 2u))[k & 3u]; }
 vec4 VertexPointAndScalar(uint k) { return texelFetch(uPoints, int(VertexPointId(k))); }
 vec3 VertexPoint(uint k) { return VertexPointAndScalar(k).xyz; }

@@ -269,7 +269,8 @@ int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStruct
 {
   const std::size_t nf = s.NumberOfFaces();
   CHECK(g.Planes.size() == nf && g.Topology.size() == nf + 1);
-  CHECK(g.Topology[nf].FrontLink == NoFace && g.Topology[nf].FirstVertex == g.VertexIds.size());
+  CHECK(g.Topology[nf].FrontLink == NoFace && g.VertexIds.size() % 4 == 0 &&
+    g.VertexIds.size() - g.Topology[nf].FirstVertex < 4);
   for (std::size_t f = 0; f < nf; ++f)
   {
     const GPUFaceTopology& t = g.Topology[f];
