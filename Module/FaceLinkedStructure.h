@@ -239,12 +239,16 @@ struct BuildResult
 /// Builds the structure with the paper's ADDFACE / ADDFACETOCELLLIST
 /// (figure 5). Shared faces are matched by their vertex set (independent of
 /// vertex order and starting vertex) through an open-addressing hash table
-/// of 4-byte face ids, so the build is linear in the number of face-vertex
-/// references. The per-cell checks, the planes and the convexity test run on
-/// every hardware thread (Parallel.h); the matching itself is sequential, so
-/// face ids are in order of first appearance, as in the paper.
-/// Memory beyond the finished structure: about 10 bytes per face and 14 per
-/// cell; the input is read through `cells`, never copied.
+/// of 8-byte slots (face id and hash tag), so the build is linear in the
+/// number of face-vertex references. The per-cell checks, the face hashes,
+/// the planes and the convexity test run on every hardware thread
+/// (Parallel.h); the matching itself is sequential, so face ids are in order
+/// of first appearance, as in the paper, and it prefetches the slots of the
+/// cells ahead (random slot reads were nearly all of its time).
+/// Memory beyond the finished structure, while matching: the table (2.5 to 5
+/// slots of 8 bytes per face), a hash (8 bytes) and a sign (1 byte) per cell
+/// face, and 14 bytes per cell: 40 to 60 bytes per face for hexahedra, below
+/// the structure's own 81. The input is read through `cells`, never copied.
 /// `progress`, when given, is called with the fraction done (0..1) from the
 /// calling thread.
 BuildResult BuildFaceLinkedStructure(const CellSource& cells, FaceLinkedStructure& out,

@@ -66,15 +66,12 @@ def peak_rss():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
-def hex_block(n, amplitude=0.2, seed=1):
-    """n^3 VTK_HEXAHEDRON cells of unit spacing, interior points moved by
-    amplitude * U(-1, 1) per axis, point field "wave" (float32). Built with
-    numpy straight into the grid's arrays: the grid is what a reader of a
-    .vtu with 64-bit ids would hold."""
+def hex_points(n, amplitude=0.2, seed=1):
+    """The (n+1)^3 lattice points of unit spacing, x fastest, interior points
+    moved by amplitude * U(-1, 1) per axis (numpy's default_rng(seed)), so
+    that the hexahedra's faces are not planar while the boundary stays the
+    flat box [0, n]^3."""
     import numpy as np
-    from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
-    from vtkmodules.vtkCommonCore import vtkPoints
-    from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkCellArray, vtkUnstructuredGrid
 
     m = n + 1
     axis = np.arange(m, dtype=np.float64)
@@ -86,8 +83,24 @@ def hex_block(n, amplitude=0.2, seed=1):
     rng = np.random.default_rng(seed)
     interior = np.all((pts > 0.5) & (pts < n - 0.5), axis=1)
     pts[interior] += amplitude * rng.uniform(-1.0, 1.0, size=(int(interior.sum()), 3))
+    return pts
+
+
+def hex_slab(pts, n, k0, k1):
+    """The VTK_HEXAHEDRON cells of layers k0 <= k < k1 of the n^3 block on
+    `pts` (hex_points), with their own copy of the points they use, and the
+    point field "wave" (float32). Built with numpy straight into the grid's
+    arrays (no Python loop per cell): the grid a reader of a .vtu with
+    64-bit ids would hold."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkCellArray, vtkUnstructuredGrid
+
+    m = n + 1
+    own = pts[k0 * m * m:(k1 + 1) * m * m]
     c = np.arange(n, dtype=np.int64)
-    kk, jj, ii = np.meshgrid(c, c, c, indexing="ij")
+    kk, jj, ii = np.meshgrid(np.arange(k1 - k0, dtype=np.int64), c, c, indexing="ij")
     base = (ii + m * (jj + m * kk)).ravel()
     del ii, jj, kk
     conn = np.empty((base.size, 8), np.int64)
@@ -101,11 +114,11 @@ def hex_block(n, amplitude=0.2, seed=1):
     del conn
     grid = vtkUnstructuredGrid()
     points = vtkPoints()
-    points.SetData(numpy_to_vtk(pts, deep=True))
+    points.SetData(numpy_to_vtk(own, deep=True))
     grid.SetPoints(points)
     grid.SetCells(VTK_HEXAHEDRON, cells)
-    u = (pts - pts.min(axis=0)) / np.ptp(pts, axis=0)
-    del pts
+    # The field of the whole block (its bounds are [0, n]^3), so that slabs agree.
+    u = own / float(n)
     wave = (0.5 + 0.3 * np.sin(2 * np.pi * 1.3 * u[:, 0]) * np.cos(2 * np.pi * 1.1 * u[:, 1])
             + 0.2 * u[:, 2]).astype(np.float32)
     del u
@@ -114,6 +127,57 @@ def hex_block(n, amplitude=0.2, seed=1):
     grid.GetPointData().AddArray(array)
     grid.GetPointData().SetActiveScalars("wave")
     return grid
+
+
+def hex_block(n):
+    """The whole n^3 block (hex_points, hex_slab)."""
+    return hex_slab(hex_points(n), n, 0, n)
+
+
+def write_pvtu(n, pieces, directory):
+    """The n^3 block as a .pvtu of `pieces` slabs along z (base64 appended
+    .vtu pieces), so that ParaView's ranks each read a piece; returns its
+    path. Points on the slabs' interfaces are in both pieces."""
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter
+
+    os.makedirs(directory, exist_ok=True)
+    name = f"hex{n}_p{pieces}_b64"
+    path = os.path.join(directory, name + ".pvtu")
+    if os.path.exists(path):
+        return path
+    pts = hex_points(n)
+    bounds = [round(n * i / pieces) for i in range(pieces + 1)]
+    sources = []
+    for i in range(pieces):
+        grid = hex_slab(pts, n, bounds[i], bounds[i + 1])
+        source = f"{name}_{i}.vtu"
+        w = vtkXMLUnstructuredGridWriter()
+        w.SetFileName(os.path.join(directory, source))
+        w.SetInputData(grid)
+        # Base64 appended data: with raw appended pieces, ParaView 5.11's own
+        # RedistributeDataSet filter (no FaceLinked code in that pipeline)
+        # crashed on 2 ranks, SIGSEGV in vtkExtractCells (measured on a 10^3
+        # block, UInt32 and UInt64 headers; a single raw .vtu and base64
+        # pieces redistribute fine).
+        w.SetDataModeToAppended()
+        w.SetCompressorTypeToNone()
+        w.SetHeaderTypeToUInt64()
+        if not w.Write():
+            raise RuntimeError(f"cannot write {source} in {directory}")
+        sources.append(source)
+        del grid, w
+    with open(path + ".part", "w") as f:
+        f.write('<?xml version="1.0"?>\n<VTKFile type="PUnstructuredGrid" version="1.0" '
+                'byte_order="LittleEndian" header_type="UInt64">\n  <PUnstructuredGrid GhostLevel="0">\n'
+                '    <PPointData Scalars="wave">\n'
+                '      <PDataArray type="Float32" Name="wave"/>\n    </PPointData>\n'
+                '    <PPoints>\n      <PDataArray type="Float64" Name="Points" NumberOfComponents="3"/>\n'
+                '    </PPoints>\n')
+        for source in sources:
+            f.write(f'    <Piece Source="{source}"/>\n')
+        f.write('  </PUnstructuredGrid>\n</VTKFile>\n')
+    os.replace(path + ".part", path)
+    return path
 
 
 def poly_path(cache):
@@ -223,7 +287,8 @@ def worker(case, size, frames, cache):
 COLUMNS = ["case", "cells", "points", "faces", "refs", "grid_mb", "input_s", "build_s",
            "build_ns_per_ref", "rss_before_build_gb", "build_peak_gb", "build_extra_gb",
            "cpu_bytes_per_face", "first_frame_s", "frame_s", "gpu_bytes", "gpu_bytes_per_face",
-           "gpu_bytes_per_cell", "incomplete", "render_peak_gb", "fit", "error"]
+           "gpu_bytes_per_cell", "incomplete", "render_peak_gb", "ranks", "rank_peak_gb",
+           "total_peak_gb", "rmse_vs_np1", "max_vs_np1", "fit", "error"]
 
 
 def run_case(case, args):
@@ -247,6 +312,77 @@ def run_case(case, args):
     return row
 
 
+def pvbatch_launcher():
+    """facelinked-pvbatch: $FACELINKED_PVBATCH, the build tree's, or on PATH."""
+    import shutil
+
+    for candidate in (os.environ.get("FACELINKED_PVBATCH"),
+                      os.path.join(ROOT, "build", "bin", "facelinked-pvbatch"),
+                      shutil.which("facelinked-pvbatch")):
+        if candidate and os.access(candidate, os.X_OK):
+            return candidate
+    raise RuntimeError("no facelinked-pvbatch: build the ParaView plugin or set FACELINKED_PVBATCH")
+
+
+def run_mpi(case, ranks, args):
+    """The case's block through ParaView on `ranks` ranks (scale_pv.py)."""
+    import glob
+    import numpy as np
+
+    path = write_pvtu(HEX_CASES[case], 4, os.path.join(args.cache, "pvtu"))
+    out = os.path.join(args.out, f"mpi_{case}_np{ranks}")
+    for old in glob.glob(os.path.join(out, "*")):
+        os.remove(old)
+    # --symmetric: every rank runs the script, so that each reports its memory.
+    launch = [pvbatch_launcher(), "--symmetric"]
+    if ranks > 1:
+        launch = ["mpiexec", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + launch
+    # Xvfb with -noreset: see docs/paraview.md (ranks' start-up probes).
+    cmd = ["xvfb-run", "-a", "-s", "-noreset -screen 0 1024x768x24"] + launch + [
+        os.path.join(HERE, "scale_pv.py"), path, out, str(args.size), str(args.frames)]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    row = dict(case=f"{case} pvbatch np{ranks}", ranks=ranks, wall_s=time.perf_counter() - t0)
+    parts = []
+    for r in range(ranks):
+        try:
+            with open(os.path.join(out, f"rank{r}.json")) as f:
+                parts.append(json.load(f))
+        except OSError:
+            pass
+    if proc.returncode != 0 or len(parts) != ranks:
+        tail = (proc.stderr + proc.stdout).strip().splitlines()[-3:]
+        row["error"] = f"status {proc.returncode}: " + " / ".join(tail)
+        row["fit"] = "no"
+        return row
+    with open(os.path.join(out, "pvbatch.log"), "w") as f:
+        f.write(proc.stdout + proc.stderr)
+    zero = [p for p in parts if p["rank"] == 0][0]
+    row.update(cells=sum(p["cells"] for p in parts) // ranks,
+               first_frame_s=zero["first_frame_s"], frame_s=zero["frame_s"],
+               rank_peak_gb=max(p["peak_gb"] for p in parts),
+               total_peak_gb=sum(p["peak_gb"] for p in parts))
+    image = os.path.join(out, "image.png")
+    one = os.path.join(args.out, f"mpi_{case}_np1", "image.png")
+    if ranks > 1 and os.path.exists(one):
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkIOImage import vtkPNGReader
+
+        def read(p):
+            r = vtkPNGReader()
+            r.SetFileName(p)
+            r.Update()
+            return vtk_to_numpy(r.GetOutput().GetPointData().GetScalars()).astype(float)[:, :3] / 255.0
+        a, b = read(image), read(one)
+        row["rmse_vs_np1"] = float(np.sqrt(np.mean((a - b) ** 2)))
+        row["max_vs_np1"] = float(np.abs(a - b).max())
+    errors = [line for line in (proc.stdout + proc.stderr).splitlines() if "ERROR" in line]
+    if errors:
+        row["error"] = errors[0]
+    row["fit"] = "no" if "error" in row else "yes"
+    return row
+
+
 def fmt(v):
     if v is None:
         return ""
@@ -262,16 +398,24 @@ def write(rows, out):
         w.writeheader()
         for r in rows:
             w.writerow({k: fmt(r.get(k)) for k in COLUMNS})
-    shown = ["case", "cells", "faces", "build_s", "build_ns_per_ref", "build_peak_gb",
-             "gpu_bytes_per_face", "gpu_bytes_per_cell", "first_frame_s", "frame_s",
-             "incomplete", "render_peak_gb", "fit"]
+    single = [r for r in rows if "ranks" not in r]
+    mpi = [r for r in rows if "ranks" in r]
+    tables = [(single, ["case", "cells", "faces", "build_s", "build_ns_per_ref", "build_peak_gb",
+                        "gpu_bytes_per_face", "gpu_bytes_per_cell", "first_frame_s", "frame_s",
+                        "incomplete", "render_peak_gb", "fit"]),
+              (mpi, ["case", "ranks", "first_frame_s", "frame_s", "rank_peak_gb", "total_peak_gb",
+                     "rmse_vs_np1", "max_vs_np1", "fit"])]
     with open(os.path.join(out, "scale.md"), "w") as f:
-        f.write("| " + " | ".join(shown) + " |\n|" + "---|" * len(shown) + "\n")
-        for r in rows:
-            f.write("| " + " | ".join(fmt(r.get(k)) for k in shown) + " |\n")
+        for chosen, shown in tables:
+            if not chosen:
+                continue
+            f.write("| " + " | ".join(shown) + " |\n|" + "---|" * len(shown) + "\n")
+            for r in chosen:
+                f.write("| " + " | ".join(fmt(r.get(k)) for k in shown) + " |\n")
+            f.write("\n")
         for r in rows:
             if r.get("error"):
-                f.write(f"\n{r['case']}: {r['error']}\n")
+                f.write(f"{r['case']}: {r['error']}\n\n")
 
 
 def main(argv=None):
@@ -282,6 +426,9 @@ def main(argv=None):
     ap.add_argument("--out", default="bench-results")
     ap.add_argument("--cache", default=os.environ.get(
         "FACELINKED_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "facelinked", "bench")))
+    ap.add_argument("--mpi", nargs="*", type=int, metavar="RANKS",
+                    help="also render the hex cases through facelinked-pvbatch on these rank "
+                         "counts (default 1 2 4), the block read as a 4-piece .pvtu")
     ap.add_argument("--worker", choices=CASES, help=argparse.SUPPRESS)
     args, _ = ap.parse_known_args(argv)
     if args.worker:
@@ -298,6 +445,19 @@ def main(argv=None):
                                 "first_frame_s", "frame_s", "incomplete", "fit", "error")
                                if row.get(k) is not None), flush=True)
         write(rows, args.out)
+    if args.mpi is not None:
+        for case in args.scale_cases:
+            if case not in HEX_CASES:
+                continue
+            for ranks in args.mpi or [1, 2, 4]:
+                print(f"{case} through pvbatch on {ranks} rank(s):", flush=True)
+                row = run_mpi(case, ranks, args)
+                rows.append(row)
+                print("  " + ", ".join(f"{k} {fmt(row.get(k))}" for k in
+                                       ("first_frame_s", "frame_s", "rank_peak_gb", "total_peak_gb",
+                                        "rmse_vs_np1", "max_vs_np1", "fit", "error")
+                                       if row.get(k) is not None), flush=True)
+                write(rows, args.out)
     print(f"wrote {os.path.join(args.out, 'scale.csv')} and scale.md")
     return 0 if all(r["fit"] == "yes" for r in rows) else 1
 
