@@ -108,6 +108,16 @@ void AdviseHugePages(void* p, std::size_t bytes)
 #endif
 }
 
+// A hint to load p's cache line now (GCC and Clang; a no-op elsewhere).
+inline void Prefetch(const void* p)
+{
+#if defined(__GNUC__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
+
 std::uint64_t Mix(std::uint64_t h)
 {
   // splitmix64's finaliser: a good avalanche for a few multiplications.
@@ -649,7 +659,7 @@ BuildResult BuildFaceLinkedStructure(
     {
       for (std::int64_t i = signStart[c]; i < signStart[c + 1]; ++i)
       {
-        __builtin_prefetch(&table[faceHash[static_cast<std::size_t>(i)] & mask]);
+        Prefetch(&table[faceHash[static_cast<std::size_t>(i)] & mask]);
       }
     }
   };

@@ -456,6 +456,40 @@ def test_errors_are_reported_not_fatal():
     assert "split the grid" in mapper.GetLastError()
 
 
+def test_vertex_ids_four_per_texel():
+    """Hexahedra with point scalars: 4 vertex ids per face, F + 1 topology
+    records. Under a texel limit of F + 1 the ids fit only four to a texel
+    (as the 194M ids of a 16M-cell block fit llvmpipe's 2^27 texels), and
+    the picture is the one without a limit."""
+    grid = M.perturbed_hex_block(6, 0.2, seed=4)
+    faces = build(grid)[0].GetNumberOfFaces()
+    out, prop, ren = default_scene(grid, "pscalar", "point")
+    free, _, _ = scene.gpu_image(out, ren, prop, 48, 48, "pscalar", "point")
+
+    def limited(texels):
+        out2, prop2, ren2 = default_scene(M.perturbed_hex_block(6, 0.2, seed=4), "pscalar", "point")
+        win = facelinked.vtkFaceLinkedEGLRenderWindow()
+        win.SetSize(48, 48)
+        win.AddRenderer(ren2)
+        mapper = facelinked.vtkFaceLinkedVolumeMapper()
+        mapper.SetMaximumTextureBufferTexels(texels)
+        mapper.SetInputData(out2)
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectScalarArray("pscalar")
+        vol = vtkVolume()
+        vol.SetMapper(mapper)
+        vol.SetProperty(prop2)
+        ren2.AddVolume(vol)
+        win.Render()
+        return scene.grab_rgb(win), mapper
+    image, mapper = limited(faces + 1)
+    assert not mapper.GetLastError(), mapper.GetLastError()
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    assert np.array_equal(image, free)
+    _, mapper = limited(faces)  # the sentinel topology record no longer fits
+    assert "GL_MAX_TEXTURE_BUFFER_SIZE" in mapper.GetLastError()
+
+
 def test_gpu_memory_per_face():
     out, prop, ren = default_scene(M.voronoi_box(100, seed=2), "cscalar", "cell")
     _, cell_mapper, win1 = scene.gpu_image(out, ren, prop, 32, 32, "cscalar", "cell")
