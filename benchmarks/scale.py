@@ -7,8 +7,8 @@ grids, one separate process per grid (issue 12).
     (or /usr/bin/python3 benchmarks/scale.py ...)
 
 Cases:
-  hex64k, hex1m, hex4m, hex16m   an n x n x n block of VTK_HEXAHEDRON cells
-      (n = 40, 100, 160, 252: 64,000 to 16,003,008 cells), interior points
+  hex4k, hex64k, hex1m, hex4m, hex16m   an n x n x n block of VTK_HEXAHEDRON
+      cells (n = 16, 40, 100, 160, 252: 4,096 to 16,003,008 cells), interior points
       moved by 0.2 U(-1, 1) of the spacing (non-planar faces, as hex1m of
       the main benchmark), point field "wave" as float32. Generated in the
       worker with numpy straight into VTK arrays (no Python loop per cell).
@@ -46,10 +46,14 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
-HEX_CASES = {"hex64k": 40, "hex1m": 100, "hex4m": 160, "hex16m": 252}
+HEX_CASES = {"hex4k": 16, "hex64k": 40, "hex1m": 100, "hex4m": 160, "hex16m": 252}
 CASES = list(HEX_CASES) + ["poly1m"]
 DEFAULT_CASES = ["hex1m", "hex4m", "hex16m", "poly1m"]
 POLY_DIVISOR = "0.45"
+# A distributed image against the 1-rank one: the pieces' k-d boxes order the
+# compositing, so rays through cells that straddle a split differ slightly
+# (docs/paraview.md: RMSE 0.0015 and 0.0019 on the flange).
+MPI_RMSE_BOUND = 0.01
 
 
 def rss_now():
@@ -86,9 +90,8 @@ def hex_points(n, amplitude=0.2, seed=1):
     return pts
 
 
-def hex_slab(pts, n, k0, k1):
-    """The VTK_HEXAHEDRON cells of layers k0 <= k < k1 of the n^3 block on
-    `pts` (hex_points), with their own copy of the points they use, and the
+def hex_block(n):
+    """The n^3 block of VTK_HEXAHEDRON cells on hex_points(n), with the
     point field "wave" (float32). Built with numpy straight into the grid's
     arrays (no Python loop per cell): the grid a reader of a .vtu with
     64-bit ids would hold."""
@@ -98,9 +101,9 @@ def hex_slab(pts, n, k0, k1):
     from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkCellArray, vtkUnstructuredGrid
 
     m = n + 1
-    own = pts[k0 * m * m:(k1 + 1) * m * m]
+    pts = hex_points(n)
     c = np.arange(n, dtype=np.int64)
-    kk, jj, ii = np.meshgrid(np.arange(k1 - k0, dtype=np.int64), c, c, indexing="ij")
+    kk, jj, ii = np.meshgrid(c, c, c, indexing="ij")
     base = (ii + m * (jj + m * kk)).ravel()
     del ii, jj, kk
     conn = np.empty((base.size, 8), np.int64)
@@ -114,11 +117,11 @@ def hex_slab(pts, n, k0, k1):
     del conn
     grid = vtkUnstructuredGrid()
     points = vtkPoints()
-    points.SetData(numpy_to_vtk(own, deep=True))
+    points.SetData(numpy_to_vtk(pts, deep=True))
     grid.SetPoints(points)
     grid.SetCells(VTK_HEXAHEDRON, cells)
-    # The field of the whole block (its bounds are [0, n]^3), so that slabs agree.
-    u = own / float(n)
+    u = pts / float(n)  # the block's bounds are [0, n]^3
+    del pts
     wave = (0.5 + 0.3 * np.sin(2 * np.pi * 1.3 * u[:, 0]) * np.cos(2 * np.pi * 1.1 * u[:, 1])
             + 0.2 * u[:, 2]).astype(np.float32)
     del u
@@ -129,53 +132,31 @@ def hex_slab(pts, n, k0, k1):
     return grid
 
 
-def hex_block(n):
-    """The whole n^3 block (hex_points, hex_slab)."""
-    return hex_slab(hex_points(n), n, 0, n)
+def write_block(n, directory):
+    """The n^3 block as one .vtu (base64 appended data, uncompressed), for
+    the ranks of pvbatch: rank 0 reads it and ParaView redistributes the
+    cells. Returns its path.
 
-
-def write_pvtu(n, pieces, directory):
-    """The n^3 block as a .pvtu of `pieces` slabs along z (base64 appended
-    .vtu pieces), so that ParaView's ranks each read a piece; returns its
-    path. Points on the slabs' interfaces are in both pieces."""
+    Not a .pvtu of slabs, which would let every rank read its own piece:
+    ParaView 5.11's own RedistributeDataSet (no FaceLinked code in that
+    pipeline) crashed on 2 ranks, SIGSEGV in vtkExtractCells, on .pvtu files
+    of 4 slabs of the 70^3 and 160^3 blocks (their pieces read back intact),
+    not on those of 40^3 and 100^3 and not on one .vtu of each. Raw appended
+    pieces crashed it even at 10^3."""
     from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter
 
     os.makedirs(directory, exist_ok=True)
-    name = f"hex{n}_p{pieces}_b64"
-    path = os.path.join(directory, name + ".pvtu")
+    path = os.path.join(directory, f"hex{n}.vtu")
     if os.path.exists(path):
         return path
-    pts = hex_points(n)
-    bounds = [round(n * i / pieces) for i in range(pieces + 1)]
-    sources = []
-    for i in range(pieces):
-        grid = hex_slab(pts, n, bounds[i], bounds[i + 1])
-        source = f"{name}_{i}.vtu"
-        w = vtkXMLUnstructuredGridWriter()
-        w.SetFileName(os.path.join(directory, source))
-        w.SetInputData(grid)
-        # Base64 appended data: with raw appended pieces, ParaView 5.11's own
-        # RedistributeDataSet filter (no FaceLinked code in that pipeline)
-        # crashed on 2 ranks, SIGSEGV in vtkExtractCells (measured on a 10^3
-        # block, UInt32 and UInt64 headers; a single raw .vtu and base64
-        # pieces redistribute fine).
-        w.SetDataModeToAppended()
-        w.SetCompressorTypeToNone()
-        w.SetHeaderTypeToUInt64()
-        if not w.Write():
-            raise RuntimeError(f"cannot write {source} in {directory}")
-        sources.append(source)
-        del grid, w
-    with open(path + ".part", "w") as f:
-        f.write('<?xml version="1.0"?>\n<VTKFile type="PUnstructuredGrid" version="1.0" '
-                'byte_order="LittleEndian" header_type="UInt64">\n  <PUnstructuredGrid GhostLevel="0">\n'
-                '    <PPointData Scalars="wave">\n'
-                '      <PDataArray type="Float32" Name="wave"/>\n    </PPointData>\n'
-                '    <PPoints>\n      <PDataArray type="Float64" Name="Points" NumberOfComponents="3"/>\n'
-                '    </PPoints>\n')
-        for source in sources:
-            f.write(f'    <Piece Source="{source}"/>\n')
-        f.write('  </PUnstructuredGrid>\n</VTKFile>\n')
+    w = vtkXMLUnstructuredGridWriter()
+    w.SetFileName(path + ".part")
+    w.SetInputData(hex_block(n))
+    w.SetDataModeToAppended()
+    w.SetCompressorTypeToNone()
+    w.SetHeaderTypeToUInt64()
+    if not w.Write():
+        raise RuntimeError(f"cannot write {path}")
     os.replace(path + ".part", path)
     return path
 
@@ -189,8 +170,11 @@ def make_poly(cache):
     if not os.path.exists(path):
         os.makedirs(cache, exist_ok=True)
         print(f"  generating {path} (polyDualMesh, a few minutes)", flush=True)
+        import facelinked  # the built package (the source tree's has no compiled module)
+
         env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join([os.path.join(ROOT, "Python"), env.get("PYTHONPATH", "")])
+        env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(facelinked.__file__)),
+                                             env.get("PYTHONPATH", "")])
         subprocess.run(["bash", os.path.join(ROOT, "Testing", "Data", "generate",
                                              "make_squarebend_dual.sh"), path + ".part",
                         "--divisor", POLY_DIVISOR], check=True, env=env)
@@ -293,7 +277,10 @@ COLUMNS = ["case", "cells", "points", "faces", "refs", "grid_mb", "input_s", "bu
 
 def run_case(case, args):
     if case == "poly1m":
-        make_poly(args.cache)
+        try:
+            make_poly(args.cache)
+        except (subprocess.CalledProcessError, OSError) as e:
+            return dict(case=case, error=f"cannot generate the mesh: {e}", fit="no")
     cmd = [sys.executable, os.path.abspath(__file__), "--worker", case, "--size", str(args.size),
            "--frames", str(args.frames), "--cache", args.cache]
     t0 = time.perf_counter()
@@ -329,7 +316,7 @@ def run_mpi(case, ranks, args):
     import glob
     import numpy as np
 
-    path = write_pvtu(HEX_CASES[case], 4, os.path.join(args.cache, "pvtu"))
+    path = write_block(HEX_CASES[case], os.path.join(args.cache, "blocks"))
     out = os.path.join(args.out, f"mpi_{case}_np{ranks}")
     for old in glob.glob(os.path.join(out, "*")):
         os.remove(old)
@@ -339,7 +326,8 @@ def run_mpi(case, ranks, args):
         launch = ["mpiexec", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + launch
     # Xvfb with -noreset: see docs/paraview.md (ranks' start-up probes).
     cmd = ["xvfb-run", "-a", "-s", "-noreset -screen 0 1024x768x24"] + launch + [
-        os.path.join(HERE, "scale_pv.py"), path, out, str(args.size), str(args.frames)]
+        os.path.join(HERE, "scale_pv.py"), path, str(HEX_CASES[case]), out, str(args.size),
+        str(args.frames)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     row = dict(case=f"{case} pvbatch np{ranks}", ranks=ranks, wall_s=time.perf_counter() - t0)
@@ -358,8 +346,7 @@ def run_mpi(case, ranks, args):
     with open(os.path.join(out, "pvbatch.log"), "w") as f:
         f.write(proc.stdout + proc.stderr)
     zero = [p for p in parts if p["rank"] == 0][0]
-    row.update(cells=sum(p["cells"] for p in parts) // ranks,
-               first_frame_s=zero["first_frame_s"], frame_s=zero["frame_s"],
+    row.update(cells=HEX_CASES[case] ** 3, first_frame_s=zero["first_frame_s"], frame_s=zero["frame_s"],
                rank_peak_gb=max(p["peak_gb"] for p in parts),
                total_peak_gb=sum(p["peak_gb"] for p in parts))
     image = os.path.join(out, "image.png")
@@ -376,9 +363,12 @@ def run_mpi(case, ranks, args):
         a, b = read(image), read(one)
         row["rmse_vs_np1"] = float(np.sqrt(np.mean((a - b) ** 2)))
         row["max_vs_np1"] = float(np.abs(a - b).max())
-    errors = [line for line in (proc.stdout + proc.stderr).splitlines() if "ERROR" in line]
+    errors = [line for line in (proc.stdout + proc.stderr).splitlines()
+              if "ERROR" in line or "ERR|" in line]
     if errors:
         row["error"] = errors[0]
+    elif row.get("rmse_vs_np1", 0.0) > MPI_RMSE_BOUND:
+        row["error"] = f"the image differs from one rank's by RMSE {row['rmse_vs_np1']:.4f}"
     row["fit"] = "no" if "error" in row else "yes"
     return row
 
@@ -420,7 +410,8 @@ def write(rows, out):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scale-cases", nargs="+", default=DEFAULT_CASES, choices=CASES)
+    ap.add_argument("--scale-cases", nargs="*", default=DEFAULT_CASES, choices=CASES,
+                    help="the cases rendered in one process (none: only --mpi's)")
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--frames", type=int, default=3)
     ap.add_argument("--out", default="bench-results")
@@ -428,7 +419,9 @@ def main(argv=None):
         "FACELINKED_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "facelinked", "bench")))
     ap.add_argument("--mpi", nargs="*", type=int, metavar="RANKS",
                     help="also render the hex cases through facelinked-pvbatch on these rank "
-                         "counts (default 1 2 4), the block read as a 4-piece .pvtu")
+                         "counts (default 1 2 4), ParaView distributing the block")
+    ap.add_argument("--mpi-cases", nargs="+", choices=list(HEX_CASES),
+                    help="the hex cases --mpi renders (default: those of --scale-cases)")
     ap.add_argument("--worker", choices=CASES, help=argparse.SUPPRESS)
     args, _ = ap.parse_known_args(argv)
     if args.worker:
@@ -446,9 +439,7 @@ def main(argv=None):
                                if row.get(k) is not None), flush=True)
         write(rows, args.out)
     if args.mpi is not None:
-        for case in args.scale_cases:
-            if case not in HEX_CASES:
-                continue
+        for case in args.mpi_cases or [c for c in args.scale_cases if c in HEX_CASES]:
             for ranks in args.mpi or [1, 2, 4]:
                 print(f"{case} through pvbatch on {ranks} rank(s):", flush=True)
                 row = run_mpi(case, ranks, args)

@@ -6,7 +6,8 @@
                            dataset, the OpenFOAM flange
   bench [options]          speed against error of every mode beside VTK's
                            mappers (benchmarks/bench.py in the source tree;
-                           --stability for the stability report; --help)
+                           --stability for the stability report, --scale
+                           for the scale benchmark; --help)
 """
 
 import argparse

@@ -41,6 +41,21 @@ if (FACELINKED_PVBATCH AND DEFINED FACELINKED_PLUGIN_FILE)
   endforeach ()
 endif ()
 
+# The scale benchmark in small (benchmarks/scale.py): a 16^3 perturbed block
+# in one process, then through facelinked-pvbatch on 1 and 2 ranks (ParaView
+# redistributing it); it fails unless every case fits, no ray is incomplete
+# and the 2-rank image matches the 1-rank one (RMSE 0.01).
+find_program(FACELINKED_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if (FACELINKED_PVBATCH AND FACELINKED_MPIEXEC AND DEFINED FACELINKED_PLUGIN_FILE)
+  add_test(NAME bench.scale_quick
+    COMMAND "${FACELINKED_SYSTEM_PYTHON}" "${CMAKE_SOURCE_DIR}/benchmarks/scale.py"
+      --scale-cases hex4k --mpi 1 2 --size 96 --frames 1
+      --out "${CMAKE_CURRENT_BINARY_DIR}/scale-quick" --cache "${CMAKE_CURRENT_BINARY_DIR}/scale-cache"
+    WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+  set_tests_properties(bench.scale_quick PROPERTIES TIMEOUT 600 RUN_SERIAL ON
+    ENVIRONMENT "PYTHONPATH=${FACELINKED_PYTHONPATH};FACELINKED_PVBATCH=${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}/facelinked-pvbatch")
+endif ()
+
 # The GUI loads the plugin and offers the representation.
 find_program(FACELINKED_PARAVIEW_GUI paraview)
 if (NOT FACELINKED_PARAVIEW_GUI)

@@ -11,6 +11,8 @@
 # Usage: make_squarebend_dual.sh OUTPUT.vtu [--divisor N] [--solve]
 #   divisor 1 (default): 112,000 hexahedra -> 123,921 cells (about 3 s;
 #   --solve adds about 21 s); divisor 4: 1,750 hexahedra -> about 2,400 cells.
+#   A divisor below 1 refines: 0.45 is the scale benchmark's poly1m
+#   (benchmarks/scale.py).
 # Needs: openfoam + openfoam-examples (Debian), /usr/bin/python3 with
 # vtkmodules, the facelinked package on PYTHONPATH.
 set -euo pipefail
@@ -40,10 +42,11 @@ cp -r "$TUTORIAL" "$CASE"
 chmod -R u+w "$CASE"
 cd "$CASE"
 for f in $(find . -name "*.gz"); do gunzip -f "$f"; done
-# Divide every block's cell counts (rounded, at least 2).
+# Divide every block's cell counts (rounded, at least 2; a divisor below 1
+# multiplies them).
 /usr/bin/python3 - "$divisor" <<'PY'
 import re, sys
-d = int(sys.argv[1])
+d = float(sys.argv[1])
 path = "system/blockMeshDict"
 text = open(path).read()
 def scale(m):
