@@ -133,7 +133,7 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
   }
   out.Topology[nf] = { NoFace, NoFace, 0u, static_cast<std::uint32_t>(out.VertexIds.size()) };
   // Four ids per RGBA32UI texel: the id list may be four times
-  // GL_MAX_TEXTURE_BUFFER_SIZE long (2^27 texels on llvmpipe and many GPUs;
+  // GL_MAX_TEXTURE_BUFFER_SIZE long (2^27 texels on llvmpipe;
   // a 16M-cell hexahedral block has 194M face-vertex ids).
   out.VertexIds.resize((out.VertexIds.size() + 3) / 4 * 4, 0u);
   std::vector<double> nodes;

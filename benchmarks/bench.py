@@ -440,7 +440,7 @@ def write_outputs(rows, args, device, seconds):
             if r["method"] == "face-linked":
                 mem = f"{r.get('gpu_bytes', 0) / 1e6:.1f} MB GPU, {r.get('bytes_per_face', 0):.1f} B/face"
             else:
-                mem = f"{r.get('input_mb', 0):.0f} MB tetrahedra ({r.get('cells_given', 0):,})"
+                mem = f"{r.get('input_mb', 0):.0f} MiB tetrahedra ({r.get('cells_given', 0):,})"
             t = fmt(r["median_s"], ".3f") if r["median_s"] is not None else \
                 f"too slow (warm-up {r['warmup_s']:.0f} s > {args.cap:.0f} s)"
             lines.append(f"| {r['size']} | {r['method']} | {r['mode']} | {t} | "
