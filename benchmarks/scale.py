@@ -14,8 +14,8 @@ Cases:
       worker with numpy straight into VTK arrays (no Python loop per cell).
   poly1m   OpenFOAM polyDualMesh of the squareBend tutorial's blockMesh refined
       by 2.2 per axis (Testing/Data/generate/make_squarebend_dual.sh
-      --divisor 0.45): about 1.3 million polyhedra, warped and partly
-      non-convex, field "wave"; generated once into --cache.
+      --divisor 0.45): 1,261,575 polyhedra, warped and partly non-convex,
+      field "wave"; generated once into --cache (about 2 minutes).
 
 For each case a fresh worker process generates (or reads) the grid, then:
   build    vtkFaceLinkedGrid::Update(): seconds, and the process's peak
@@ -30,7 +30,13 @@ For each case a fresh worker process generates (or reads) the grid, then:
 A worker that fails (out of memory, a GL limit) is reported with its error:
 the table says whether the case fit.
 
-Writes DIR/scale.csv and DIR/scale.md.
+--mpi 1 2 4: the hex cases of --mpi-cases (default: those of --scale-cases)
+also go through ParaView: benchmarks/scale_pv.py under mpiexec -np N
+facelinked-pvbatch --symmetric, which reports each rank's peak resident
+memory, the frame times and the image; the images of N > 1 ranks must match
+the 1-rank one within RMSE 0.01.
+
+Writes DIR/scale.csv and DIR/scale.md; exits 1 unless every case fit.
 """
 
 import argparse
