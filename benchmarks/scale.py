@@ -144,11 +144,12 @@ def write_block(n, directory):
     cells. Returns its path.
 
     Not a .pvtu of slabs, which would let every rank read its own piece:
-    ParaView 5.11's own RedistributeDataSet (no FaceLinked code in that
-    pipeline) crashed on 2 ranks, SIGSEGV in vtkExtractCells, on .pvtu files
-    of 4 slabs of the 70^3 and 160^3 blocks (their pieces read back intact),
-    not on those of 40^3 and 100^3 and not on one .vtu of each. Raw appended
-    pieces crashed it even at 10^3."""
+    ParaView 5.11's redistribution crashed on 2 ranks, SIGSEGV in
+    vtkExtractCells, on .pvtu files of 4 slabs (their pieces read back
+    intact): its RedistributeDataSet filter alone on the 70^3 block, the
+    representation's ordered compositing on the 160^3 block; not on those of
+    40^3 and 100^3, and not on one .vtu of each. Raw appended pieces crashed
+    it even at 10^3 (docs/scale.md)."""
     from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter
 
     os.makedirs(directory, exist_ok=True)
