@@ -615,7 +615,6 @@ BuildResult BuildFaceLinkedStructure(
   Scratch sc;
   std::vector<std::int64_t> stored, otherSorted;
   std::vector<FaceId> found;
-  std::vector<std::uint64_t> hashes;
   auto sameSet = [&](FaceId f, const std::vector<std::int64_t>& sorted)
   {
     const std::int64_t b = s.VertexOffsets[f], e = s.VertexOffsets[f + 1];
@@ -695,13 +694,12 @@ BuildResult BuildFaceLinkedStructure(
     // Look every face up before linking any, so that a cell refused here
     // leaves no trace in the structure.
     found.assign(static_cast<std::size_t>(nf), NoFace);
-    hashes.resize(static_cast<std::size_t>(nf));
+    const std::uint64_t* hashes = faceHash.data() + signStart[c]; // from pass 1
     std::string refusal;
     for (std::int64_t f = 0; f < nf && refusal.empty(); ++f)
     {
       const std::int64_t vb = cell.FaceOffsets[f], ve = cell.FaceOffsets[f + 1];
       SortedIds(cell.Vertices.data() + vb, ve - vb, sc.Sorted);
-      hashes[f] = faceHash[static_cast<std::size_t>(signStart[c] + f)];
       const FaceId face = lookup(hashes[f], sc.Sorted);
       found[f] = face;
       if (face == NoFace)

@@ -10,6 +10,10 @@ function(facelinked_missing_test_tool tool tests)
   endif ()
 endfunction()
 
+# Debian's /usr/bin/python3: it has vtkmodules (the Python tests, the
+# benchmarks' reduced runs).
+find_program(FACELINKED_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
 add_subdirectory(Cxx)
 if (FACELINKED_WRAP_PYTHON)
   add_subdirectory(Python)

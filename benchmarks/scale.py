@@ -359,15 +359,9 @@ def run_mpi(case, ranks, args):
     image = os.path.join(out, "image.png")
     one = os.path.join(args.out, f"mpi_{case}_np1", "image.png")
     if ranks > 1 and os.path.exists(one):
-        from vtkmodules.util.numpy_support import vtk_to_numpy
-        from vtkmodules.vtkIOImage import vtkPNGReader
+        from facelinked import scene
 
-        def read(p):
-            r = vtkPNGReader()
-            r.SetFileName(p)
-            r.Update()
-            return vtk_to_numpy(r.GetOutput().GetPointData().GetScalars()).astype(float)[:, :3] / 255.0
-        a, b = read(image), read(one)
+        a, b = scene.read_png(image), scene.read_png(one)
         row["rmse_vs_np1"] = float(np.sqrt(np.mean((a - b) ** 2)))
         row["max_vs_np1"] = float(np.abs(a - b).max())
     errors = [line for line in (proc.stdout + proc.stderr).splitlines()

@@ -17,6 +17,7 @@ refused).
 import json
 import os
 import resource
+import statistics
 import sys
 import time
 
@@ -66,7 +67,6 @@ for _ in range(frames):
 ps.SaveScreenshot(os.path.join(outdir, "image.png"), view, ImageResolution=[size, size])
 row = dict(rank=rank, ranks=ranks, peak_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9)
 if rank == 0:
-    times.sort()
-    row.update(first_frame_s=first, frame_s=times[len(times) // 2] if times else None)
+    row.update(first_frame_s=first, frame_s=statistics.median(times) if times else None)
 with open(os.path.join(outdir, f"rank{rank}.json"), "w") as f:
     json.dump(row, f)

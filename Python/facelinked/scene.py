@@ -274,6 +274,20 @@ def composite_over(rgba, background=BACKGROUND):
     return rgba[..., :3] + (1.0 - rgba[..., 3:4]) * bg
 
 
+def read_png(path):
+    """An 8-bit PNG as an (h, w, 3) float RGB array in [0, 1] (row 0 at the
+    bottom, as write_png writes it); alpha, if any, is dropped."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOImage import vtkPNGReader
+
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    w, h, _ = r.GetOutput().GetDimensions()
+    pixels = vtk_to_numpy(r.GetOutput().GetPointData().GetScalars())
+    return pixels.reshape(h, w, -1)[..., :3] / 255.0
+
+
 def write_png(rgb, path):
     """Writes an (h, w, 3) float image in [0, 1] as an 8-bit PNG (row 0 at
     the bottom, as VTK images are)."""

@@ -45,7 +45,6 @@ endif ()
 # in one process, then through facelinked-pvbatch on 1 and 2 ranks (ParaView
 # redistributing it); it fails unless every case fits, no ray is incomplete
 # and the 2-rank image matches the 1-rank one (RMSE 0.01).
-find_program(FACELINKED_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if (FACELINKED_PVBATCH AND FACELINKED_MPIEXEC AND DEFINED FACELINKED_PLUGIN_FILE)
   add_test(NAME bench.scale_quick
     COMMAND "${FACELINKED_SYSTEM_PYTHON}" "${CMAKE_SOURCE_DIR}/benchmarks/scale.py"

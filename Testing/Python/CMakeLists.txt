@@ -1,7 +1,6 @@
 # Python tests: one ctest test per pytest file (they run in parallel), each
 # under Debian's /usr/bin/python3 (it has vtkmodules) against the package in
 # the build tree. JUnit reports let scripts/test.sh count individual tests.
-find_program(FACELINKED_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 file(GLOB facelinked_pytest_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
 foreach (file IN LISTS facelinked_pytest_files)
   get_filename_component(name "${file}" NAME_WE)
