@@ -1251,3 +1251,74 @@ def test_incomplete_rays_are_counted_in_a_subsampled_image():
         assert magenta.sum() > 0
     print("incomplete rays at distance 1 and 2:", counts)
     assert counts[0] > 0 and 0 < counts[1] <= counts[0] / 4 + 32
+
+
+def _eroded(mask, pixels):
+    """mask without the pixels within `pixels` (8-neighbourhood) of its
+    outside: the interior, away from silhouettes."""
+    out = mask.copy()
+    for _ in range(pixels):
+        m = np.pad(out, 1, constant_values=False)
+        out = np.logical_and.reduce([m[1 + dy:m.shape[0] - 1 + dy, 1 + dx:m.shape[1] - 1 + dx]
+                                     for dy in (-1, 0, 1) for dx in (-1, 0, 1)])
+    return out
+
+
+def test_agrees_with_vtk_bunyk_on_tetrahedra():
+    """An oracle that shares no code with this project: VTK's Bunyk ray
+    caster (vtkUnstructuredGridVolumeRayCastMapper) on a pure tetrahedral
+    mesh (spx.vtk, 12,936 tetrahedra), where both are emission-absorption
+    with the point scalar linear along each cell segment. The models differ
+    only in the opacity unit: Bunyk reads opacity a as extinction a / u,
+    this mapper as -ln(1 - a) / u (PLATFORM.md). With an opacity constant
+    in the scalar, Bunyk is given -ln(1 - a) and the two integrals are the
+    same; the colour varies over the field. Bunyk's rays sit about half a
+    pixel off this mapper's, so silhouettes differ: compared are the image
+    means and the pixels 2 away from the silhouettes. Measured here (200 x
+    200, a = 0.3): interior RMSE 0.0073, largest 0.055, means 0.0765
+    against 0.0767; without the conversion the interior RMSE is 0.034,
+    the largest 0.098 and the means differ by 9 %. Bounds 1.5 times the
+    measured errors, the means within 1 %."""
+    import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401  (Bunyk's image display)
+    from vtkmodules.vtkRenderingVolume import vtkUnstructuredGridVolumeRayCastMapper
+
+    grid = scene.read_mesh(os.path.join(M.PUBLIC_DATA_DIR, "spx.vtk"))
+    scalars = grid.GetPointData().GetScalars()
+    lo, hi = scalars.GetRange()
+    diag = scene.diagonal(grid)
+    a = 0.3
+
+    def prop(opacity):
+        p = scene.default_property(lo, hi, diag / 10.0)
+        f = p.GetScalarOpacity()
+        f.RemoveAllPoints()
+        f.AddPoint(lo, opacity)
+        f.AddPoint(hi, opacity)
+        return p
+
+    size = 200
+    ren = scene.default_renderer(grid)
+    ren.SetBackground(0.0, 0.0, 0.0)
+    ours, mapper, win = scene.gpu_image(grid, ren, prop(a), size, size, scalars.GetName(), "point")
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    ren.RemoveAllViewProps()
+    bunyk = vtkUnstructuredGridVolumeRayCastMapper()
+    bunyk.SetInputData(grid)
+    bunyk.SetScalarModeToUsePointFieldData()
+    bunyk.SelectScalarArray(scalars.GetName())
+    volume = vtkVolume()
+    volume.SetMapper(bunyk)
+    volume.SetProperty(prop(-math.log(1.0 - a)))
+    ren.AddVolume(volume)
+    win.Render()
+    theirs = scene.grab_rgb(win)
+    win.Finalize()
+    inside = _eroded((ours.sum(axis=2) > 0.02) & (theirs.sum(axis=2) > 0.02), 2)
+    d = np.abs(ours - theirs)[inside]
+    rmse = float(np.sqrt(np.mean(d ** 2)))
+    print(f"interior pixels {inside.sum()}, RMSE {rmse:.4f}, largest {d.max():.3f}, "
+          f"means {ours.mean():.5f} against Bunyk's {theirs.mean():.5f}")
+    assert inside.sum() > 0.15 * size * size  # the mesh fills the view
+    assert rmse <= 0.011
+    assert d.max() <= 0.083
+    assert abs(ours.mean() - theirs.mean()) <= 0.01 * theirs.mean()
