@@ -5,6 +5,7 @@
 
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
+#include "vtkPiecewiseFunction.h"
 #include "vtkVolumeProperty.h"
 
 #include <algorithm>
@@ -30,6 +31,31 @@ bool CheckProperty(vtkVolumeProperty* prop, Optics& out, std::string& error, std
   std::string dropped;
   out.Function = vtkFaceLinkedConvertTransferFunction(prop, &dropped);
   warnings += dropped;
+  // What the property asks for beyond emission and absorption of a scalar:
+  // not modelled, so said (the picture is the unshaded one).
+  if (prop->GetShade(0))
+  {
+    warnings += "the volume property asks for shading (ShadeOn), which this renderer does not "
+                "implement: the volume is drawn unshaded, by emission and absorption alone. ";
+  }
+  if (vtkPiecewiseFunction* gradient = prop->GetGradientOpacity(0))
+  {
+    // VTK's default function (and the one returned while
+    // DisableGradientOpacity is on) is 1 everywhere: no effect.
+    double node[4];
+    bool constantOne = true;
+    for (int i = 0; i < gradient->GetSize(); ++i)
+    {
+      gradient->GetNodeValue(i, node);
+      constantOne = constantOne && node[1] == 1.0;
+    }
+    if (!constantOne)
+    {
+      warnings += "the volume property has a gradient opacity function, which this renderer does "
+                  "not implement: the opacity depends on the scalar alone (DisableGradientOpacityOn "
+                  "says so and silences this). ";
+    }
+  }
   const facelinked::TransferFunction& tf = out.Function;
   if (tf.OpacityX.empty())
   {

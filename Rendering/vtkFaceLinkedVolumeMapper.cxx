@@ -51,6 +51,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
 vtkStandardNewMacro(vtkFaceLinkedVolumeMapper);
@@ -1201,6 +1202,12 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   {
     fail(error);
     return;
+  }
+  if (this->BlendMode != vtkUnstructuredGridVolumeMapper::COMPOSITE_BLEND)
+  {
+    warnings += "blend mode " + std::to_string(this->BlendMode) +
+      " (maximum intensity) is not implemented: the volume is composited "
+      "(SetBlendModeToComposite silences this). ";
   }
   // Warnings about the input, once per change, not every frame.
   if (!warnings.empty() && warnings != in.LastInputWarning)

@@ -230,6 +230,55 @@ def test_nan_transfer_function_node_is_dropped_alike():
     assert _rmse(gpu, cpu) < 0.006 and _rmse(gpu, gpu0) < 1e-6
 
 
+def test_unimplemented_shading_gradient_opacity_and_blend_mode_are_said():
+    """Shading, a gradient opacity function and maximum-intensity blending
+    are not modelled: each is named in a warning (GPU and CPU alike, the
+    blend mode on the mapper, which owns it), and the picture is the
+    unshaded composite one, not a silently different one. VTK's default
+    gradient opacity (1 everywhere) and DisableGradientOpacity warn not."""
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+
+    out, prop, ren = _scene(M.hex_block(4, 4, 4))
+    plain, _, msgs = _gpu(out, ren, prop)
+    _, ok, cmsgs = _cpu(out, ren, prop)
+    assert ok and not msgs.warnings and not cmsgs.warnings
+    prop.ShadeOn()
+    gradient = vtkPiecewiseFunction()
+    gradient.AddPoint(0.0, 0.0)
+    gradient.AddPoint(1.0, 1.0)
+    prop.SetGradientOpacity(gradient)
+    win = facelinked.vtkFaceLinkedEGLRenderWindow()
+    win.SetSize(W, H)
+    win.AddRenderer(ren)
+    mapper = facelinked.vtkFaceLinkedVolumeMapper()
+    gmsgs = Messages(mapper)
+    vol = scene._set_up(mapper, out, prop, "pscalar", "point", None)
+    vol.SetMapper(mapper)
+    mapper.SetBlendModeToMaximumIntensity()
+    ren.AddVolume(vol)
+    win.Render()
+    shaded = scene.grab_rgb(win)
+    _, ok, cmsgs = _cpu(out, ren, prop)
+    assert ok
+    for m in (gmsgs, cmsgs):
+        assert any("shading (ShadeOn)" in w and "drawn unshaded" in w for w in m.warnings), m.warnings
+        assert any("gradient opacity function" in w for w in m.warnings), m.warnings
+    assert any("blend mode 1 (maximum intensity) is not implemented" in w for w in gmsgs.warnings)
+    assert not any("blend mode" in w for w in cmsgs.warnings)
+    assert _rmse(shaded, plain) < 1e-6
+    # Said once per change, not every frame.
+    win.Render()
+    assert len(gmsgs.warnings) == 1
+    # Back to what is modelled: no more warnings.
+    prop.ShadeOff()
+    prop.DisableGradientOpacityOn()
+    mapper.SetBlendModeToComposite()
+    win.Render()
+    _, ok, cmsgs = _cpu(out, ren, prop)
+    assert len(gmsgs.warnings) == 1 and ok and not cmsgs.warnings
+    ren.RemoveVolume(vol)
+
+
 @pytest.mark.parametrize("case", ["NaN position", "near = far", "infinite far"])
 def test_bad_camera_is_refused_alike(case):
     out, prop, ren = _scene(M.hex_block(3, 3, 3))
