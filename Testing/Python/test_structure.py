@@ -166,6 +166,40 @@ def test_single_cell(cell_type):
         (segs[0], exact)
 
 
+def test_repeated_vertices_collapse_a_hexahedron_into_a_wedge():
+    """Wedges written as VTK_HEXAHEDRON with repeated point ids (as some
+    exporters write prisms): the builder collapses the repeated vertices,
+    drops the face that shrinks to an edge without a word, and the cells
+    trace as the same mesh written as VTK_WEDGE, whose boundary VTK's own
+    surface filter gives to the brute-force chord oracle."""
+    from fltest import random_rays_through_bounds, segment_chords
+
+    pts = np.array([(x, y, z) for z in (0.0, 1.0) for y in (0.0, 1.0, 2.0) for x in (0.0, 1.0, 2.0)])
+    pid = lambda i, j, k: i + 3 * j + 9 * k  # noqa: E731
+    wedges = []
+    for j in range(2):
+        for i in range(2):
+            a, b, c, d = pid(i, j, 0), pid(i + 1, j, 0), pid(i + 1, j + 1, 0), pid(i, j + 1, 0)
+            wedges += [(a, b, c, a + 9, b + 9, c + 9), (a, c, d, a + 9, c + 9, d + 9)]
+    as_wedges = M._make_grid(pts, [(VTK_WEDGE, w) for w in wedges])
+    as_hexes = M._make_grid(pts, [(VTK_HEXAHEDRON, (w[0], w[1], w[2], w[2], w[3], w[4], w[5], w[5]))
+                                  for w in wedges])
+    f, msgs = build(as_hexes)
+    fw, _ = build(as_wedges)
+    assert f.GetBuildSucceeded() and fw.GetBuildSucceeded()
+    assert not msgs.warnings and not msgs.errors, (msgs.warnings, msgs.errors)
+    # 5 faces per wedge, each interior face once: 8 * 5 = 24 boundary + 2 * 8.
+    assert f.GetNumberOfFaces() == fw.GetNumberOfFaces() == 32
+    assert f.GetNumberOfBoundaryFaces() == 24
+    o, d = random_rays_through_bounds(as_wedges, np.random.default_rng(5), 400)
+    got, segments = segment_chords(tracer_for(f.GetOutput()), o, d)
+    want = SurfaceChords(as_wedges).chords(o, d)
+    ok = ~np.isnan(want)
+    assert ok.sum() > 300 and not np.isnan(got).any()
+    assert np.abs(got[ok] - want[ok]).max() < 1e-12 * 3.0
+    assert max(len(s[0]) for s in segments) >= 3  # rays cross several wedges
+
+
 def test_hex_block_counts_and_orientation():
     nx, ny, nz = 4, 3, 2
     grid = M.hex_block(nx, ny, nz)
