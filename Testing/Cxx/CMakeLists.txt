@@ -32,3 +32,15 @@ find_package(Threads REQUIRED)
 add_library(FaceLinkedTestOracle SHARED FaceLinkedTestOracle.cxx)
 target_link_libraries(FaceLinkedTestOracle PRIVATE Threads::Threads)
 target_compile_options(FaceLinkedTestOracle PRIVATE -O3)
+
+# The CPU reference renderer and the GPU mapper in C++, for the sanitizer
+# build (which has no Python): closed forms in every mode.
+add_executable(TestFaceLinkedRenderers TestFaceLinkedRenderers.cxx)
+target_link_libraries(TestFaceLinkedRenderers PRIVATE
+  FaceLinked::FaceLinkedVTK VTK::RenderingOpenGL2 VTK::RenderingCore VTK::CommonDataModel VTK::CommonCore)
+vtk_module_autoinit(TARGETS TestFaceLinkedRenderers MODULES VTK::RenderingOpenGL2)
+add_test(NAME gl.TestFaceLinkedRenderers COMMAND TestFaceLinkedRenderers)
+set_tests_properties(gl.TestFaceLinkedRenderers PROPERTIES ENVIRONMENT "DISPLAY=")
+if (NOT FACELINKED_REQUIRE_EGL)
+  set_tests_properties(gl.TestFaceLinkedRenderers PROPERTIES SKIP_RETURN_CODE 125)
+endif ()
