@@ -169,3 +169,47 @@ off = abs(_grab() - still)
 print(f"interactive without subsampling against still: RMSE {float((off ** 2).mean() ** 0.5):.4f}, max {off.max():.3f}")
 assert off.max() == 0.0, "Interactive Subsampling off still subsampled"
 print("interactive subsampling: ok")
+
+# Face-Linked Sample Distance reaches the mapper on every rank: with a
+# narrow opacity peak (3 K wide) in the transfer function, sampled
+# integration with a step of 5 unit distances misses much of it where a
+# step of 1/8 unit distance is close to the pre-integrated picture (the
+# segment-linear model both integrate). Face-Linked Maximum Crossings: a
+# bound of 16 crossings (its least) gives rays up (magenta; the flange's
+# hitting rays cross 17 cells on average), the default (16384) none.
+view.ViewSize = [320, 240]
+
+
+def _magenta(img):
+    return int(((img[:, 0] == 1.0) & (img[:, 1] <= 1.0 / 255.0) & (img[:, 2] == 1.0)).sum())
+
+
+ramp = list(pwf.Points)
+pwf.Points = [273.0, 0.0, 0.5, 0.0, 420.0, 0.0, 0.5, 0.0, 423.0, 0.9, 0.5, 0.0,
+              426.0, 0.0, 0.5, 0.0, 573.0, 0.0, 0.5, 0.0]
+Render(view)
+default = _grab()
+display.FaceLinkedIntegration = "Sampled"
+steps = {}
+for step in (0.02, 0.0005):
+    display.FaceLinkedSampleDistance = step
+    Render(view)
+    steps[step] = _grab()
+display.FaceLinkedIntegration = "Pre-Integrated"
+display.FaceLinkedSampleDistance = 0.0
+pwf.Points = ramp
+coarse = abs(steps[0.02] - steps[0.0005])
+fine = abs(steps[0.0005] - default)
+print(f"sample distance 0.02 against 0.0005: max {coarse.max():.3f}; "
+      f"0.0005 against pre-integrated: RMSE {float((fine ** 2).mean() ** 0.5):.4f}")
+assert coarse.max() > 0.02, "Face-Linked Sample Distance did not reach the mapper"
+assert float((fine ** 2).mean() ** 0.5) < 0.007  # 0.0044 measured on 1 rank
+display.FaceLinkedMaximumCrossings = 16
+Render(view)
+bounded = _magenta(_grab())
+display.FaceLinkedMaximumCrossings = 16384
+Render(view)
+unbounded = _magenta(_grab())
+print(f"magenta pixels with Face-Linked Maximum Crossings 16: {bounded}, with the default: {unbounded}")
+assert bounded > 100 and unbounded == 0, "Face-Linked Maximum Crossings did not reach the mapper"
+print("sample distance and maximum crossings: ok")
