@@ -187,9 +187,21 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkMTimeType GeometryTime = 0;
   const void* GeometryPoints = nullptr; // identity only, never dereferenced
   const void* GeometryCells = nullptr;
+  // The structure and its tracer live only while the grid is packed: once
+  // the GPU holds the records they are freed (a second copy of the
+  // pipeline's structure arrays, 4.7 GB at 16M cells), and a new packing
+  // (another scalar association, a new context) obtains them again. What
+  // the later stages need of them stays: the frame, the diagonal, the face
+  // count, whether parts overlap, and for cell scalars the cells on either
+  // side of each face.
   facelinked::FaceLinkedStructure Structure;
   std::vector<double> Points;
   std::unique_ptr<facelinked::FaceLinkedTracer> Tracer;
+  glm::dvec3 Origin{ 0.0 };
+  double Diagonal = 0.0;
+  std::size_t NumberOfFaces = 0;
+  bool PartsOverlap = false;
+  std::vector<std::int64_t> FrontCell, BackCell;
   facelinked::GPUStructure Packed;
   GPUBuffer Planes, Topology, VertexIds, BVHNodes, BVHFaces;
   // Scalars, rebuilt when the array or the geometry changes. They go to the
@@ -333,7 +345,7 @@ vtkFaceLinkedVolumeMapper::~vtkFaceLinkedVolumeMapper() = default;
 
 double vtkFaceLinkedVolumeMapper::GetBytesPerFace() const
 {
-  const std::size_t nf = this->Internals->Structure.NumberOfFaces();
+  const std::size_t nf = this->Internals->NumberOfFaces;
   return nf ? static_cast<double>(this->Internals->GridBytes) / static_cast<double>(nf) : 0.0;
 }
 
@@ -464,8 +476,22 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
     this->BVHNodes.Upload(rw, this->Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, error, "BVH nodes", limit) &&
     this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit);
   // The GPU holds them now; only the points stay (UploadScalars writes each
-  // new scalar array into a copy of them). A new mesh or scalar association
-  // packs again from the tracer.
+  // new scalar array into a copy of them), and of the structure what the
+  // later stages read (see vtkInternals).
+  this->Origin = this->Structure.Origin;
+  this->Diagonal = this->Tracer->Diagonal();
+  this->NumberOfFaces = this->Structure.NumberOfFaces();
+  this->PartsOverlap = this->Structure.PartsOverlap;
+  this->FrontCell.clear();
+  this->BackCell.clear();
+  if (!pointScalars)
+  {
+    this->FrontCell = std::move(this->Structure.FrontCell);
+    this->BackCell = std::move(this->Structure.BackCell);
+  }
+  this->Tracer.reset();
+  this->Structure = facelinked::FaceLinkedStructure();
+  std::vector<double>().swap(this->Points);
   std::vector<facelinked::GPUFacePlane>().swap(this->Packed.Planes);
   std::vector<facelinked::GPUFaceTopology>().swap(this->Packed.Topology);
   std::vector<std::uint32_t>().swap(this->Packed.VertexIds);
@@ -526,12 +552,11 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadScalars(vtkFaceLinkedVolumeM
   std::vector<float> cellValues;
   if (!pointScalars)
   {
-    const facelinked::FaceLinkedStructure& s = this->Structure;
-    cellValues.resize(2 * s.NumberOfFaces());
-    for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
+    cellValues.resize(2 * this->FrontCell.size());
+    for (std::size_t f = 0; f < this->FrontCell.size(); ++f)
     {
-      cellValues[2 * f] = normalised(s.FrontCell[f]);
-      cellValues[2 * f + 1] = s.BackCell[f] == facelinked::NoCell ? 0.0f : normalised(s.BackCell[f]);
+      cellValues[2 * f] = normalised(this->FrontCell[f]);
+      cellValues[2 * f + 1] = this->BackCell[f] == facelinked::NoCell ? 0.0f : normalised(this->BackCell[f]);
     }
   }
   if (!this->CellValues.Upload(rw, cellValues, 2, VTK_FLOAT, GL_RG32F, error, "cell values", limit))
@@ -768,7 +793,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
     ndcToModel->MultiplyPoint(in4, out4);
     for (int k = 0; k < 3; ++k)
     {
-      p[k] = out4[k] / out4[3] - this->Structure.Origin[k];
+      p[k] = out4[k] / out4[3] - this->Origin[k];
     }
   };
   for (const auto& plane : { std::make_pair(-1.0, "uNear"), std::make_pair(1.0, "uFar") })
@@ -814,7 +839,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
         double worldOfOrigin = m->GetElement(r, 3);
         for (int c = 0; c < 3; ++c)
         {
-          worldOfOrigin += m->GetElement(r, c) * this->Structure.Origin[c];
+          worldOfOrigin += m->GetElement(r, c) * this->Origin[c];
         }
         d += n[r] * (worldOfOrigin - p[r]);
       }
@@ -891,7 +916,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
     static_cast<float>((this->Range[1] - this->ScalarShift) * this->ScalarScale) };
   program->SetUniform2f("uScalarRange", range);
   program->SetUniformf("uUnitDistance", static_cast<float>(unitDistance));
-  const double diag = this->Tracer->Diagonal();
+  const double diag = this->Diagonal;
   // World units: the model diagonal scaled by the volume's matrix (its
   // mean linear scale).
   const double scale = std::cbrt(std::abs(vol->GetMatrix()->Determinant()));
@@ -910,7 +935,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   this->WarnedSample = sampling ? sample : 0.0;
   // The walk's bounds and mode, as its CPU twin has them (FaceLinkedWalk.h).
   program->SetUniformi("uMaxLoop", static_cast<int>(this->Packed.MaxFacesPerCell));
-  program->SetUniformi("uPartsOverlap", this->Structure.PartsOverlap ? 1 : 0);
+  program->SetUniformi("uPartsOverlap", this->PartsOverlap ? 1 : 0);
   // Mesa's llvmpipe ends a shader invocation's loops after 65535 iterations
   // in all (see the shader): a ray gives up at 40000 of its own, and the
   // shader's probe (uProbeLoops) catches a group of pixels whose paths
@@ -921,7 +946,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   program->SetUniformi("uLoopBudget", llvmpipe ? self->LoopBudget : VTK_INT_MAX);
   program->SetUniformi("uProbeLoops", 2);
   program->SetUniformi("uMaxCrossings",
-    static_cast<int>(std::min<std::size_t>(2 * this->Structure.NumberOfFaces() + 64,
+    static_cast<int>(std::min<std::size_t>(2 * this->NumberOfFaces + 64,
       static_cast<std::size_t>(self->MaximumNumberOfCrossings))));
   program->SetUniformf("uDiagonal", static_cast<float>(diag));
   program->SetUniformi("uUseDepth", vp.HasDepth ? 1 : 0);

@@ -388,6 +388,29 @@ def test_state_changes_upload_no_geometry():
     assert mapper.GetNumberOfGeometryUploads() == 2
 
 
+def test_scalar_association_switches_on_one_mapper():
+    """The mapper frees its copy of the structure once the GPU holds the
+    records, and obtains it again when it must pack anew: switching one
+    mapper from point to cell scalars and back gives the pictures fresh
+    mappers give, with one geometry upload per switch (not per frame)."""
+    out, prop, ren = default_scene(M.voronoi_box(60, seed=1), "pscalar", "point")
+    fresh = {}
+    for assoc, array in (("point", "pscalar"), ("cell", "cscalar")):
+        fresh[assoc], m, w = scene.gpu_image(out, ren, prop, 64, 48, array, assoc)
+        ren.RemoveAllViewProps()
+        w.Finalize()
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, 64, 48, "pscalar", "point")
+    for k, (assoc, array) in enumerate((("cell", "cscalar"), ("point", "pscalar"), ("cell", "cscalar"))):
+        mapper.SetScalarMode(scene.SCALAR_MODES[assoc])
+        mapper.SelectScalarArray(array)
+        win.Render()
+        win.Render()
+        assert not mapper.GetLastError()
+        assert mapper.GetNumberOfGeometryUploads() == k + 2
+        assert np.array_equal(scene.grab_rgb(win), fresh[assoc]), assoc
+    assert mapper.GetBytesPerFace() > 0
+
+
 def test_volume_matrix_and_two_volumes():
     """Two volumes of one grid side by side, one rotated by its user matrix:
     each matches the reference rendered with its own matrix."""
