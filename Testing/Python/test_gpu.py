@@ -23,7 +23,7 @@ from vtkmodules.vtkRenderingCore import (
     vtkVolume,
 )
 from vtkmodules.vtkTestingRendering import vtkTesting
-from vtkmodules.util.numpy_support import numpy_to_vtk
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
 import facelinked
 import facelinked_meshes as M
@@ -532,6 +532,27 @@ def test_gpu_memory_per_face():
         else:
             assert m.GetNumberOfPreIntegrationNodes() == 0
         assert abs(m.GetBytesPerFace() * faces + table - m.GetGPUMemoryBytes()) < 1e-6
+    # The grid's buffers from the layout (FaceLinkedGPULayout.h) and the
+    # structure's own counts, not from the mapper's sums: per face a plane
+    # and a topology record (16 + 16 bytes, one sentinel record more), four
+    # bytes per vertex id (padded to a multiple of four), 16 per point, and
+    # a BVH of the B boundary faces: 4 bytes per face and 32 per node, of
+    # which a binary tree with a face or more per leaf has 1 to 2B - 1.
+    # Point scalars keep every polygon and point (and their empty buffer of
+    # cell values holds one 8-byte texel, as every empty buffer does); cell
+    # scalars add 8 bytes per face and keep at most that.
+    f = build(M.voronoi_box(100, seed=2))[0]
+    offsets = vtk_to_numpy(f.GetOutput().GetFieldData().GetAbstractArray("FaceLinked.VertexOffsets"))
+    refs, boundary = int(offsets[-1]), f.GetNumberOfBoundaryFaces()
+    points = f.GetOutput().GetNumberOfPoints()
+    fixed = 32 * faces + 16 + 4 * (-(-refs // 4) * 4) + 16 * points + 4 * boundary
+    grid_bytes = {m: m.GetBytesPerFace() * faces for m in (cell_mapper, point_mapper)}
+    print("point mapper:", grid_bytes[point_mapper], "bytes; records and points", fixed,
+          "; BVH nodes at most", 32 * (2 * boundary - 1))
+    nodes, rest = divmod(grid_bytes[point_mapper] - fixed - 8, 32)
+    assert rest == 0 and 1 <= nodes <= 2 * boundary - 1, (nodes, rest)
+    assert 40 * faces + 16 + 4 * boundary + 32 <= grid_bytes[cell_mapper] <= \
+        fixed + 8 * faces + 32 * (2 * boundary - 1)
     # Cell scalars add 8 bytes per face but drop the polygons of the faces
     # that never need a polygon test (interior faces of convex cells).
     assert cell_mapper.GetBytesPerFace() < point_mapper.GetBytesPerFace() - 8.0
