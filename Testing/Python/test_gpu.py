@@ -1366,3 +1366,34 @@ def test_agrees_with_vtk_bunyk_on_tetrahedra():
     assert rmse <= 0.011
     assert d.max() <= 0.083
     assert abs(ours.mean() - theirs.mean()) <= 0.01 * theirs.mean()
+
+
+def test_cli_render_on_the_gpu_follows_its_flags(tmp_path):
+    """The CLI's render on the GPU (its default backend) with the flags a
+    user changes: array, association, interpolation, projection, view,
+    opacity scale. Its picture matches the CPU backend's with the same flags
+    (within the GPU-against-CPU bound) and differs from the default
+    picture: the flags reached the mapper."""
+    import subprocess
+    import sys
+
+    flags = ["--size", "80", "60", "--array", "T", "--association", "cell", "--interpolation", "cell",
+             "--parallel", "--azimuth", "0", "--elevation", "90", "--opacity-scale", "2"]
+    images = {}
+    for name, extra in (("gpu", flags), ("cpu", flags + ["--backend", "cpu"]),
+                        ("default", ["--size", "80", "60"])):
+        out = tmp_path / f"{name}.png"
+        r = subprocess.run([sys.executable, "-m", "facelinked", "render", "--out", str(out)] + extra,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert "incomplete    0 rays" in r.stdout, r.stdout
+        if name != "cpu":
+            assert "backend       gpu (vtkFaceLinkedVolumeMapper, EGL), 80x60" in r.stdout, r.stdout
+        if name != "default":
+            assert "array         T (cell data" in r.stdout and "interpolation cell" in r.stdout, r.stdout
+        images[name] = scene.read_png(str(out))
+    rmse = float(np.sqrt(np.mean((images["gpu"] - images["cpu"]) ** 2)))
+    other = float(np.sqrt(np.mean((images["gpu"] - images["default"]) ** 2)))
+    print(f"GPU against CPU: RMSE {rmse:.4f}; against the default flags: {other:.4f}")
+    assert rmse < 0.003 and other > 0.05
+
