@@ -551,23 +551,38 @@ def main(argv=None):
     return 0
 
 
+# The reduced run's bounds against the converged reference, (RMSE, largest
+# pixel error), about 1.5 times what the flange at 96 x 96 measured
+# (2026-12-21): CellConstant 0.0014 / 0.027 (the cell field, not the point
+# field the reference integrates); the point modes at most 0.00081 /
+# 0.0046; ImageSampleDistance 2, 0.012 / 0.21 (a quarter of the rays).
+# VTK's Bunyk and ZSweep mappers read the opacity unit otherwise
+# (PLATFORM.md) and measured 0.039 / 0.60 and 0.040 / 0.59: their bound
+# catches a broken set-up (wrong array, camera, transfer function), not a
+# model difference. Projected tetrahedra (0.47) is not bounded.
+QUICK_BOUNDS = {"CellConstant": (0.0022, 0.041), INTERACTIVE: (0.018, 0.32),
+                "Bunyk ray cast": (0.06, 0.9), "ZSweep": (0.06, 0.9)}
+QUICK_POINT_MODES = (0.0013, 0.007)
+
+
 def check_quick(rows):
     """The reduced CI run's assertions: every face-linked mode completes all
-    rays, the point modes stay near the converged reference, and VTK's
+    rays, stays within QUICK_BOUNDS of the converged reference, and VTK's
     mappers ran."""
     failures = []
     for r in rows:
         if r["method"] != "face-linked":
             if r["median_s"] is None:
                 failures.append(f"{r['mode']} did not run")
-            continue
-        if r.get("incomplete"):
+        elif r.get("incomplete"):
             failures.append(f"{r['mode']}: {r['incomplete']} incomplete rays")
-        if r["mode"] == SETUP_ONLY:
-            continue  # another transfer function: no reference
-        bound = 0.05 if r["mode"] == "CellConstant" else 0.03 if r["mode"] == INTERACTIVE else 0.01
-        if r.get("rmse") is None or r["rmse"] > bound:
-            failures.append(f"{r['mode']}: RMSE {r.get('rmse')} > {bound}")
+        if r["mode"] == SETUP_ONLY or (r["method"] != "face-linked" and r["mode"] not in QUICK_BOUNDS):
+            continue  # another transfer function: no reference; or no bound
+        rmse_bound, max_bound = QUICK_BOUNDS.get(r["mode"], QUICK_POINT_MODES)
+        if r.get("rmse") is None or r["rmse"] > rmse_bound:
+            failures.append(f"{r['mode']}: RMSE {r.get('rmse')} > {rmse_bound}")
+        if r.get("max_error") is None or r["max_error"] > max_bound:
+            failures.append(f"{r['mode']}: largest pixel error {r.get('max_error')} > {max_bound}")
     for f in failures:
         print("FAIL:", f)
     print("quick bench:", "FAILED" if failures else "all bounds hold")
