@@ -181,7 +181,10 @@ view.ViewSize = [320, 240]
 
 
 def _magenta(img):
-    return int(((img[:, 0] == 1.0) & (img[:, 1] <= 1.0 / 255.0) & (img[:, 2] == 1.0)).sum())
+    # Near magenta, not exactly: a pvserver's client gets its pictures through
+    # ParaView's image compression. No colour of the flange's transfer
+    # function over its background comes near it.
+    return int(((img[:, 0] >= 0.9) & (img[:, 1] <= 0.1) & (img[:, 2] >= 0.9)).sum())
 
 
 ramp = list(pwf.Points)
