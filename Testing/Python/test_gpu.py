@@ -546,7 +546,7 @@ def test_gpu_memory_per_face():
     refs, boundary = int(offsets[-1]), f.GetNumberOfBoundaryFaces()
     points = f.GetOutput().GetNumberOfPoints()
     fixed = 32 * faces + 16 + 4 * (-(-refs // 4) * 4) + 16 * points + 4 * boundary
-    grid_bytes = {m: m.GetBytesPerFace() * faces for m in (cell_mapper, point_mapper)}
+    grid_bytes = {m: round(m.GetBytesPerFace() * faces) for m in (cell_mapper, point_mapper)}
     print("point mapper:", grid_bytes[point_mapper], "bytes; records and points", fixed,
           "; BVH nodes at most", 32 * (2 * boundary - 1))
     nodes, rest = divmod(grid_bytes[point_mapper] - fixed - 8, 32)
