@@ -140,6 +140,19 @@ double InnerError(Pixel rgba)
   return worst;
 }
 
+// Input, scalars and mode of either renderer (both take them the
+// vtkVolumeMapper way).
+template <typename Renderer>
+void Configure(Renderer* r, vtkUnstructuredGrid* grid, const Mode& m)
+{
+  r->SetInputData(grid);
+  r->SetScalarMode(m.Cells ? VTK_SCALAR_MODE_USE_CELL_FIELD_DATA : VTK_SCALAR_MODE_USE_POINT_FIELD_DATA);
+  r->SelectScalarArray(m.Cells ? "c" : "s");
+  r->SetInterpolationMode(m.Interpolation);
+  r->SetIntegrationMode(m.Integration);
+  r->SetSampleDistance(0.05);
+}
+
 int CPU(vtkUnstructuredGrid* grid, vtkVolumeProperty* prop)
 {
   vtkNew<vtkRenderer> ren;
@@ -149,12 +162,7 @@ int CPU(vtkUnstructuredGrid* grid, vtkVolumeProperty* prop)
   for (const Mode& m : Modes)
     {
       vtkNew<vtkFaceLinkedReferenceRenderer> ref;
-      ref->SetInputData(grid);
-      ref->SetScalarMode(m.Cells ? VTK_SCALAR_MODE_USE_CELL_FIELD_DATA : VTK_SCALAR_MODE_USE_POINT_FIELD_DATA);
-      ref->SelectScalarArray(m.Cells ? "c" : "s");
-      ref->SetInterpolationMode(m.Interpolation);
-      ref->SetIntegrationMode(m.Integration);
-      ref->SetSampleDistance(0.05);
+      Configure(ref.Get(), grid, m);
       vtkNew<vtkImageData> image;
       CHECK(ref->Render(ren, vol, Size, Size, image));
       CHECK(ref->GetNumberOfIncompleteRays() == 0);
@@ -183,12 +191,7 @@ int GPU(vtkUnstructuredGrid* grid, vtkVolumeProperty* prop)
       // Black and white backgrounds give the premultiplied colour and alpha.
       std::vector<double> rgba[2];
       vtkNew<vtkFaceLinkedVolumeMapper> mapper;
-      mapper->SetInputData(grid);
-      mapper->SetScalarMode(m.Cells ? VTK_SCALAR_MODE_USE_CELL_FIELD_DATA : VTK_SCALAR_MODE_USE_POINT_FIELD_DATA);
-      mapper->SelectScalarArray(m.Cells ? "c" : "s");
-      mapper->SetInterpolationMode(m.Interpolation);
-      mapper->SetIntegrationMode(m.Integration);
-      mapper->SetSampleDistance(0.05);
+      Configure(mapper.Get(), grid, m);
       vtkNew<vtkVolume> vol;
       vol->SetMapper(mapper);
       vol->SetProperty(prop);
