@@ -1,6 +1,8 @@
 // FaceLinkedConstants.cxx: the shaders' #defines of FaceLinkedConstants.h.
 #include "FaceLinkedConstants.h"
 
+#include "FaceLinkedGPULayout.h"
+
 #include <iomanip>
 #include <sstream>
 
@@ -44,12 +46,13 @@ std::string ShaderDefines()
   i("ZERO_STEP_MEMORY", ZeroStepMemory);
   i("ZERO_STEP_NUDGE_AFTER", ZeroStepNudgeAfter);
   i("ZERO_STEP_NUDGE", ZeroStepNudge);
-  u("FLAG_PHI_IS_FRONT", FlagPhiIsFront);
-  u("FLAG_BETA_IS_FRONT", FlagBetaIsFront);
-  u("FLAG_FRONT_CELL_NON_CONVEX", FlagFrontCellNonConvex);
-  u("FLAG_BACK_CELL_NON_CONVEX", FlagBackCellNonConvex);
-  u("FLAG_WINDING_ALONG_NORMAL", FlagWindingAlongNormal);
-  u("FLAG_FANNED", FlagFanned);
+  // The GPU link words' bits (FaceLinkedGPULayout.h).
+  u("LINK_MASK", LinkMask);
+  u("LINK_NONE", LinkNone);
+  u("LINK_SIDE_IS_FRONT", LinkSideIsFront);
+  u("LINK_CELL_NON_CONVEX", LinkCellNonConvex);
+  u("LINK_FANNED", LinkFanned);
+  u("LINK_WINDING_ALONG_NORMAL", LinkWindingAlongNormal);
   return s.str();
 }
 

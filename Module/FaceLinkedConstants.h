@@ -34,15 +34,9 @@ inline constexpr double FanNonPlanarity = 1e-10;
 /// warp: the planar faces of a mesh 1e6 from the origin measure up to 1e-9.
 inline constexpr double FanRoundingUlps = 16;
 
-/// Bits of a face's flags, in FaceLinkedStructure::Flags (FlagBits there
-/// says what each means) and in the GPU topology record alike; the shaders
-/// get them as FL_... defines.
-inline constexpr std::uint32_t FlagPhiIsFront = 1u << 0;
-inline constexpr std::uint32_t FlagBetaIsFront = 1u << 1;
-inline constexpr std::uint32_t FlagFrontCellNonConvex = 1u << 2;
-inline constexpr std::uint32_t FlagBackCellNonConvex = 1u << 3;
-inline constexpr std::uint32_t FlagWindingAlongNormal = 1u << 4;
-inline constexpr std::uint32_t FlagFanned = 1u << 5;
+/// The bits of a face's flags are FaceLinkedStructure.h's FlagBits; on the
+/// GPU they ride in the link words (FaceLinkedGPULayout.h), whose bits the
+/// shaders get as FL_LINK_... defines.
 
 /// The default bound on the cell crossings of one GPU ray (and of the float
 /// twin's): a ray that needs more is given up and drawn magenta.

@@ -27,36 +27,36 @@ public:
   std::int64_t MaxCrossings() const { return Crossings; }
   int MaxLoop() const { return Loop; }
   bool PartsOverlap() const { return S.PartsOverlap; }
-  // The paper's TRAVERSEFACES step on the topology record.
+  // The paper's TRAVERSEFACES step on the link words, as the shader's Next.
   void Next(FaceId& f, Side& s) const
   {
-    const GPUFaceTopology& t = G.Topology[f];
-    const bool front = s == Side::Front;
-    const FaceId next = front ? t.FrontLink : t.BackLink;
-    s = (t.Flags & (front ? FlagPhiIsFront : FlagBetaIsFront)) ? Side::Front : Side::Back;
-    f = next;
+    const GPUFaceLinks& l = G.Links[f];
+    const std::uint32_t w = s == Side::Front ? l.Front : l.Back;
+    s = (w & LinkSideIsFront) ? Side::Front : Side::Back;
+    f = w & LinkMask;
   }
-  bool IsBoundary(FaceId f) const { return G.Topology[f].BackLink == NoFace; }
+  bool IsBoundary(FaceId f) const { return G.IsBoundary(f); }
   bool CellIsNonConvex(FaceId f, Side s) const
   {
-    return (G.Topology[f].Flags & (s == Side::Front ? FlagFrontCellNonConvex : FlagBackCellNonConvex)) != 0;
+    const GPUFaceLinks& l = G.Links[f];
+    return ((s == Side::Front ? l.Front : l.Back) & LinkCellNonConvex) != 0;
   }
-  bool IsFanned(FaceId f) const { return (G.Topology[f].Flags & FlagFanned) != 0; }
-  bool WindingAlongNormal(FaceId f) const { return (G.Topology[f].Flags & FlagWindingAlongNormal) != 0; }
+  bool IsFanned(FaceId f) const { return (G.Links[f].Front & LinkFanned) != 0; }
+  bool WindingAlongNormal(FaceId f) const { return (G.Links[f].Back & LinkWindingAlongNormal) != 0; }
   glm::vec4 PlaneTowards(FaceId f, Side s) const
   {
     const GPUFacePlane& p = G.Planes[f];
     const glm::vec4 v(p.Nx, p.Ny, p.Nz, p.D);
     return s == Side::Front ? v : -v;
   }
-  std::int64_t VertexBegin(FaceId f) const { return G.Topology[f].FirstVertex; }
-  std::int64_t VertexEnd(FaceId f) const { return G.Topology[f + 1].FirstVertex; }
+  std::int64_t VertexBegin(FaceId f) const { return G.VertexBegin(f); }
+  std::int64_t VertexEnd(FaceId f) const { return G.VertexEnd(f); }
   glm::vec3 VertexPoint(std::int64_t k) const
   {
-    const GPUPoint& p = G.Points[G.VertexIds[static_cast<std::size_t>(k)]];
+    const GPUPoint& p = G.Points[G.VertexPointId(static_cast<std::size_t>(k))];
     return { p.X, p.Y, p.Z };
   }
-  std::int64_t VertexPointId(std::int64_t k) const { return G.VertexIds[static_cast<std::size_t>(k)]; }
+  std::int64_t VertexPointId(std::int64_t k) const { return G.VertexPointId(static_cast<std::size_t>(k)); }
   glm::vec3 FanCentre(FaceId f) const { return { G.Planes[f].Nx, G.Planes[f].Ny, G.Planes[f].Nz }; }
   std::int64_t Cell(FaceId f, Side s) const { return S.Cell(f, s); }
   // The float BVH, its boxes padded as the shader pads them.

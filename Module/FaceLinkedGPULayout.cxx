@@ -15,9 +15,30 @@ namespace facelinked
 
 std::size_t GPUStructure::Bytes() const
 {
-  return Planes.size() * sizeof(GPUFacePlane) + Topology.size() * sizeof(GPUFaceTopology) +
-    VertexIds.size() * sizeof(std::uint32_t) + Points.size() * sizeof(GPUPoint) +
-    BVHNodes.size() * sizeof(GPUBVHNode) + BVHFaces.size() * sizeof(std::uint32_t);
+  return Planes.size() * sizeof(GPUFacePlane) + Links.size() * sizeof(GPUFaceLinks) +
+    VertexOffsets.size() * sizeof(std::uint32_t) + VertexIds16.size() * sizeof(std::uint16_t) +
+    VertexIds32.size() * sizeof(std::uint32_t) + BrickBases.size() * sizeof(std::uint32_t) +
+    Points.size() * sizeof(GPUPoint) + BVHNodes.size() * sizeof(GPUBVHNode) +
+    BVHFaces.size() * sizeof(std::uint32_t);
+}
+
+std::string GPUStructure::ShaderDefines() const
+{
+  return "#define FL_FACE_SIZE " + std::to_string(VertexOffsets.empty() ? FaceSize : 0u) +
+    "\n#define FL_BRICK_SHIFT " + std::to_string(BrickShift) + "\n";
+}
+
+std::uint32_t GPUStructure::Flags(std::size_t f) const
+{
+  const GPUFaceLinks& l = Links[f];
+  std::uint32_t flags = 0;
+  flags |= (l.Front & LinkSideIsFront) ? std::uint32_t(PhiIsFront) : 0u;
+  flags |= (l.Back & LinkSideIsFront) ? std::uint32_t(BetaIsFront) : 0u;
+  flags |= (l.Front & LinkCellNonConvex) ? std::uint32_t(FrontCellNonConvex) : 0u;
+  flags |= (l.Back & LinkCellNonConvex) ? std::uint32_t(BackCellNonConvex) : 0u;
+  flags |= (l.Front & LinkFanned) ? std::uint32_t(Fanned) : 0u;
+  flags |= (l.Back & LinkWindingAlongNormal) ? std::uint32_t(WindingAlongNormal) : 0u;
+  return flags;
 }
 
 namespace
@@ -69,49 +90,135 @@ std::vector<char> FacesNeedingPolygons(const FaceLinkedStructure& s, double diag
   return need;
 }
 
+// The link words of face f (FaceLinkedGPULayout.h).
+GPUFaceLinks PackLinks(const FaceLinkedStructure& s, std::size_t f)
+{
+  const std::uint32_t flags = s.Flags[f];
+  GPUFaceLinks l;
+  l.Front = s.FrontLink[f] | ((flags & PhiIsFront) ? LinkSideIsFront : 0u) |
+    ((flags & FrontCellNonConvex) ? LinkCellNonConvex : 0u) | ((flags & Fanned) ? LinkFanned : 0u);
+  l.Back = (s.BackLink[f] == NoFace ? LinkNone : s.BackLink[f]) |
+    ((flags & BetaIsFront) ? LinkSideIsFront : 0u) |
+    ((flags & BackCellNonConvex) ? LinkCellNonConvex : 0u) |
+    ((flags & WindingAlongNormal) ? LinkWindingAlongNormal : 0u);
+  return l;
+}
+
+// Narrows the global ids to brick-local 16-bit ones where the numbering
+// allows it (FaceLinkedGPULayout.h): the bricks are the largest power of
+// two of references, from 2^8 up, in which every brick's ids lie within
+// BrickSpan of its lowest. Spans only grow with the brick, so the levels
+// are tried upwards from per-2^8 minima and maxima until one fails.
+void NarrowIds(GPUStructure& g)
+{
+  constexpr std::uint32_t first = 8;
+  const std::size_t n = g.VertexIds32.size();
+  if (n == 0)
+  {
+    return;
+  }
+  std::vector<std::uint32_t> lo((n + 255) >> first, 0xFFFFFFFFu), hi(lo.size(), 0u);
+  for (std::size_t k = 0; k < n; ++k)
+  {
+    lo[k >> first] = std::min(lo[k >> first], g.VertexIds32[k]);
+    hi[k >> first] = std::max(hi[k >> first], g.VertexIds32[k]);
+  }
+  auto fits = [](const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b)
+  {
+    for (std::size_t i = 0; i < a.size(); ++i)
+    {
+      if (b[i] - a[i] >= BrickSpan)
+      {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!fits(lo, hi))
+  {
+    return; // no locality: 32-bit ids
+  }
+  std::uint32_t shift = first;
+  while (shift < 31 && lo.size() > 1)
+  {
+    std::vector<std::uint32_t> lo2((lo.size() + 1) / 2), hi2(lo2.size());
+    for (std::size_t i = 0; i < lo2.size(); ++i)
+    {
+      const std::size_t j = std::min(2 * i + 1, lo.size() - 1);
+      lo2[i] = std::min(lo[2 * i], lo[j]);
+      hi2[i] = std::max(hi[2 * i], hi[j]);
+    }
+    if (!fits(lo2, hi2))
+    {
+      break;
+    }
+    lo.swap(lo2);
+    hi.swap(hi2);
+    ++shift;
+  }
+  if (lo.size() == 1)
+  {
+    // One brick: every reference index is below 2^31, and its base is 0
+    // (the points are numbered from the first face's), so the shader
+    // needs no table (FL_BRICK_SHIFT 31).
+    shift = 31;
+  }
+  g.BrickShift = shift;
+  g.BrickBases = std::move(lo);
+  g.VertexIds16.resize(n);
+  for (std::size_t k = 0; k < n; ++k)
+  {
+    g.VertexIds16[k] = static_cast<std::uint16_t>(g.VertexIds32[k] - g.BrickBases[k >> shift]);
+  }
+  std::vector<std::uint32_t>().swap(g.VertexIds32);
+}
+
 } // namespace
 
-bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out)
+bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out, std::string* why)
 {
   const FaceLinkedStructure& s = tracer.Structure();
   const std::size_t nf = s.NumberOfFaces();
   out = GPUStructure();
+  if (nf >= LinkNone)
+  {
+    if (why)
+    {
+      *why = "the grid has " + std::to_string(nf) + " faces, more than the GPU links address (2^29 - 1)";
+    }
+    return false;
+  }
   out.Planes.resize(nf);
-  out.Topology.resize(nf + 1);
+  out.Links.resize(nf);
+  out.VertexOffsets.resize(nf + 1);
   const std::vector<char> need =
     allPolygons ? std::vector<char>(nf, 1) : FacesNeedingPolygons(s, tracer.Diagonal());
-  // Points: all of them (point scalars index them), or only those of the
-  // faces that keep their polygons, renumbered.
-  std::unordered_map<std::int64_t, std::uint32_t> compact;
+  // Points: those of the faces that keep their polygons, numbered in the
+  // order the faces first name them. The numbering of the input need not
+  // have locality (OpenFOAM's polyDualMesh numbers the dual points by kind:
+  // cell centres, then face centres, then points), and the 16-bit ids need
+  // it (NarrowIds); the faces' order has it, as a cell's faces are stored
+  // together and neighbouring cells share points.
+  std::int64_t numPoints = 0;
+  for (std::int64_t id : s.VertexIds)
+  {
+    numPoints = std::max(numPoints, id + 1);
+  }
+  constexpr std::uint32_t unset = 0xFFFFFFFFu;
+  std::vector<std::uint32_t> gpuIndex(static_cast<std::size_t>(numPoints), unset);
   auto pointIndex = [&](std::int64_t id) -> std::uint32_t
   {
-    if (allPolygons)
+    std::uint32_t& g = gpuIndex[static_cast<std::size_t>(id)];
+    if (g == unset)
     {
-      return static_cast<std::uint32_t>(id);
-    }
-    auto [it, inserted] = compact.try_emplace(id, static_cast<std::uint32_t>(out.Points.size()));
-    if (inserted)
-    {
+      g = static_cast<std::uint32_t>(out.Points.size());
       const glm::dvec3 p = tracer.LocalPoint(id);
       out.Points.push_back(
         { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f });
+      out.PointIds.push_back(id);
     }
-    return it->second;
+    return g;
   };
-  if (allPolygons)
-  {
-    std::int64_t numPoints = 0;
-    for (std::int64_t id : s.VertexIds)
-    {
-      numPoints = std::max(numPoints, id + 1);
-    }
-    out.Points.resize(static_cast<std::size_t>(numPoints));
-    for (std::int64_t i = 0; i < numPoints; ++i)
-    {
-      const glm::dvec3 p = tracer.LocalPoint(i);
-      out.Points[i] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f };
-    }
-  }
   for (std::size_t f = 0; f < nf; ++f)
   {
     // A fanned face's record holds its fan's centre (computed in double,
@@ -121,26 +228,46 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
       : s.Planes[f];
     out.Planes[f] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z),
       static_cast<float>(p.w) };
-    out.Topology[f] = { s.FrontLink[f], s.BackLink[f], s.Flags[f],
-      static_cast<std::uint32_t>(out.VertexIds.size()) };
+    out.Links[f] = PackLinks(s, f);
+    out.VertexOffsets[f] = static_cast<std::uint32_t>(out.VertexIds32.size());
     if (need[f])
     {
       for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
       {
-        out.VertexIds.push_back(pointIndex(s.VertexIds[k]));
+        out.VertexIds32.push_back(pointIndex(s.VertexIds[k]));
       }
     }
   }
-  out.Topology[nf] = { NoFace, NoFace, 0u, static_cast<std::uint32_t>(out.VertexIds.size()) };
-  // Four ids per RGBA32UI texel: the id list may be four times
+  out.VertexOffsets[nf] = static_cast<std::uint32_t>(out.VertexIds32.size());
+  // Faces of one size need no offsets (FaceSize n: face f starts at n f).
+  const std::uint32_t size0 = nf ? out.VertexOffsets[1] : 0u;
+  bool uniform = size0 > 0;
+  for (std::size_t f = 0; uniform && f < nf; ++f)
+  {
+    uniform = out.VertexOffsets[f] == size0 * static_cast<std::uint32_t>(f);
+  }
+  if (uniform)
+  {
+    out.FaceSize = size0;
+    std::vector<std::uint32_t>().swap(out.VertexOffsets);
+  }
+  // Four ids per texel: the id list may be four times
   // GL_MAX_TEXTURE_BUFFER_SIZE long (2^27 texels on llvmpipe;
   // a 16M-cell hexahedral block has 194M face-vertex ids).
-  out.VertexIds.resize((out.VertexIds.size() + 3) / 4 * 4, 0u);
+  // The padding repeats the last id, so that it cannot widen the last
+  // brick's span.
+  out.VertexIds32.resize(
+    (out.VertexIds32.size() + 3) / 4 * 4, out.VertexIds32.empty() ? 0u : out.VertexIds32.back());
+  NarrowIds(out);
   std::vector<double> nodes;
   std::vector<FaceId> faces;
   tracer.BVHArrays(nodes, faces);
   if (nodes.size() / 8 >= (1u << 24) || faces.size() >= (1u << 24))
   {
+    if (why)
+    {
+      *why = "the boundary has more faces than the GPU BVH can address (2^24)";
+    }
     return false;
   }
   for (std::size_t i = 0; i + 7 < nodes.size(); i += 8)

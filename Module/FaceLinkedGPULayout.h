@@ -1,27 +1,59 @@
 // FaceLinkedGPULayout.h: the GPU record layout of the face-linked structure,
-// mirrored field by field in Rendering/shaders/vtkFaceLinkedVolumeMapperFS.glsl
-// (the names below are the shader's). All buffers are texture buffers
-// (samplerBuffer / usamplerBuffer, texelFetch). Coordinates are float32 in
-// the structure's local frame (world minus FaceLinkedStructure::Origin).
+// mirrored field by field in Rendering/shaders/vtkFaceLinkedStructureFS.glsl
+// (the names below are the shader's) and read the same way by GPUStructure's
+// accessors below (the float twin, FaceLinkedFloatTracer, uses them). All
+// buffers are texture buffers (samplerBuffer / usamplerBuffer, texelFetch).
+// Coordinates are float32 in the structure's local frame (world minus
+// FaceLinkedStructure::Origin).
 //
-// Per face f, always (32 bytes):
+// Per face f, always (24 bytes):
 //   uFacePlanes    RGBA32F   (n.x, n.y, n.z, d)     plane towards the front cell;
-//                            for a fanned face (flag FL_FANNED) instead its
-//                            fan's centre (x, y, z, 0): a fan needs no plane
-//   uFaceTopology  RGBA32UI  (front link, back link, flags, first vertex)
-//                  back link 0xFFFFFFFF on boundary faces; flags as in
-//                  FlagBits (FaceLinkedConstants.h names them for the
-//                  shaders); the face's vertex ids are uVertexIds[first ..
-//                  first of f+1): the record array has one sentinel record
-//                  at index F holding the end offset.
-// Per vertex reference (4 bytes) and per point (16 bytes), for the polygon
-// tests (ties, non-convex cells, boundary entry) and point scalars; with cell
-// scalars only for the faces that need a polygon test (PackForGPU):
-//   uVertexIds     RGBA32UI  point ids, four per texel: id k is component
-//                            k % 4 of texel k / 4 (so that 4 x
-//                            GL_MAX_TEXTURE_BUFFER_SIZE ids fit; the list is
-//                            padded with zeros to a multiple of 4)
-//   uPoints        RGBA32F   (x, y, z, point scalar or 0)
+//                            for a fanned face (the front word's fanned bit)
+//                            instead its fan's centre (x, y, z, 0): a fan
+//                            needs no plane
+//   uFaceLinks     RG32UI    (front word, back word): each word is a link
+//                  (the next face of the cell on that side, LinkBits bits;
+//                  LinkNone on the back of a boundary face) and three flag
+//                  bits above it. Both words hold, at the same bits, the
+//                  side the linked face has that cell on (the paper's phi
+//                  and beta) and whether that cell is non-convex, so the
+//                  walk's TRAVERSEFACES step reads one word. The front word
+//                  adds "fanned", the back word "winding along the normal".
+//                  Cost: faces are limited to 2^29 - 1 (GL's texture buffers
+//                  stop far below: 2^27 texels on llvmpipe). Gain: 8 bytes
+//                  per face against a separate flags word and vertex offset.
+// Per face, only where faces have different vertex counts (4 bytes):
+//   uVertexOffsets R32UI     first vertex reference of face f, F + 1 entries
+//                  (the last is the end). A grid whose faces all have n
+//                  vertices (hexahedra: 4; tetrahedra: 3) uploads none: face
+//                  f's references are n f .. n f + n (FL_FACE_SIZE n, a
+//                  shader #define). Gain: 4 bytes per face on such grids.
+// Per vertex reference (2 or 4 bytes) and per point (16 bytes), for the
+// polygon tests (ties, non-convex cells, boundary entry), fans and point
+// scalars; with cell scalars only for the faces that need a polygon test
+// (PackForGPU):
+//   uVertexIds     RGBA16UI or RGBA32UI: reference k is component k % 4 of
+//                  texel k / 4 (four per texel, so that 4 x
+//                  GL_MAX_TEXTURE_BUFFER_SIZE references fit; the list is
+//                  padded to a multiple of 4). 16-bit ids are brick-local,
+//                  as the paper's: the references go in bricks of
+//                  2^BrickShift (FL_BRICK_SHIFT), and reference k's point is
+//                  uBrickBases[k >> BrickShift] + its id; one brick (shift
+//                  31) has base 0 and no table. The bricks are
+//                  the largest power of two (at least 2^8 references) for
+//                  which every brick's points lie within BrickSpan ids of
+//                  its lowest: numberings with locality, such as a block's
+//                  lattice order or a renumbered OpenFOAM mesh. Where none
+//                  fits, the ids stay 32-bit global ids (BrickShift 0, no
+//                  bases). Points are not duplicated per brick, so ids stay
+//                  global and the watertight edge order (Watertight.h)
+//                  holds. Gain: 2 bytes per reference (8 per hexahedral
+//                  face). Cost: a fetch from a small table per vertex, and
+//                  4 bytes per brick.
+//   uBrickBases    R32UI     per brick, its lowest point id
+//   uPoints        RGBA32F   (x, y, z, point scalar or 0): the points the
+//                  faces name, in the order they first name them (PointIds
+//                  maps them back to the input's ids)
 // Per face, only for cell scalars (8 bytes):
 //   uFaceCellValues RG32F    (front cell's value, back cell's value)
 // Boundary BVH, per node (32 bytes) and per boundary face (4 bytes):
@@ -32,9 +64,10 @@
 //   uBVHFaces      R32UI     face id
 //
 // The paper packs a face into 30 bytes (table 1: 20-bit links, four 16-bit
-// vertex ids, a float plane). Here the always-present part is 32 bytes: full
-// 32-bit links (no 1M-face bricks), the flags and a vertex offset instead of
-// four fixed vertex ids, because faces have any number of vertices.
+// vertex ids, a float plane). Here a hexahedral face with point scalars
+// takes 32 (plane 16, links 8, ids 8) plus its share of the points (16
+// bytes each, about a third of a point per face) and of the BVH; faces
+// with any number of vertices add their offset.
 #ifndef FaceLinkedGPULayout_h
 #define FaceLinkedGPULayout_h
 
@@ -42,6 +75,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace facelinked
@@ -51,10 +85,26 @@ struct GPUFacePlane
 {
   float Nx, Ny, Nz, D;
 };
-struct GPUFaceTopology
+struct GPUFaceLinks
 {
-  std::uint32_t FrontLink, BackLink, Flags, FirstVertex;
+  std::uint32_t Front, Back; ///< link in the low LinkBits bits, flags above
 };
+
+/// The link words' bits (the shaders get them as FL_... defines).
+inline constexpr int LinkBits = 29;
+inline constexpr std::uint32_t LinkMask = (1u << LinkBits) - 1u;
+/// The link of the back word of a boundary face.
+inline constexpr std::uint32_t LinkNone = LinkMask;
+/// In both words: the linked face has the cell on its front side.
+inline constexpr std::uint32_t LinkSideIsFront = 1u << 29;
+/// In both words: the cell on this side of the face is not convex.
+inline constexpr std::uint32_t LinkCellNonConvex = 1u << 30;
+/// In the front word: the face is fanned. In the back word: its stored
+/// winding is along its normal.
+inline constexpr std::uint32_t LinkFanned = 1u << 31;
+inline constexpr std::uint32_t LinkWindingAlongNormal = 1u << 31;
+/// 16-bit ids reach this many points above their brick's base.
+inline constexpr std::uint32_t BrickSpan = 1u << 16;
 struct GPUPoint
 {
   float X, Y, Z, Scalar;
@@ -66,25 +116,60 @@ struct GPUBVHNode
 };
 
 static_assert(sizeof(GPUFacePlane) == 16, "one RGBA32F texel");
-static_assert(sizeof(GPUFaceTopology) == 16, "one RGBA32UI texel");
-static_assert(offsetof(GPUFaceTopology, FirstVertex) == 12, "w channel");
+static_assert(sizeof(GPUFaceLinks) == 8, "one RG32UI texel");
+static_assert(offsetof(GPUFaceLinks, Back) == 4, "y channel");
 static_assert(sizeof(GPUPoint) == 16, "one RGBA32F texel");
 static_assert(sizeof(GPUBVHNode) == 32, "two RGBA32F texels");
 
 /// The packed arrays, ready for upload.
 struct GPUStructure
 {
-  std::vector<GPUFacePlane> Planes;      ///< F
-  std::vector<GPUFaceTopology> Topology; ///< F + 1 (sentinel)
-  std::vector<std::uint32_t> VertexIds;  ///< padded to a multiple of 4
+  std::vector<GPUFacePlane> Planes; ///< F
+  std::vector<GPUFaceLinks> Links;  ///< F
+  /// F + 1, or empty where every face has FaceSize vertices.
+  std::vector<std::uint32_t> VertexOffsets;
+  std::uint32_t FaceSize = 0;
+  /// One of the two, padded to a multiple of 4: brick-local 16-bit ids
+  /// (BrickShift > 0) or global 32-bit ones.
+  std::vector<std::uint16_t> VertexIds16;
+  std::vector<std::uint32_t> VertexIds32;
+  std::uint32_t BrickShift = 0;
+  std::vector<std::uint32_t> BrickBases;
   std::vector<GPUPoint> Points;
+  /// The input's id of each of Points (kept on the CPU, for point scalars).
+  std::vector<std::int64_t> PointIds;
   std::vector<GPUBVHNode> BVHNodes;
   std::vector<std::uint32_t> BVHFaces;
   std::uint32_t MaxFacesPerCell = 0;
 
   /// Bytes of the arrays that are always uploaded, per face.
-  static constexpr std::size_t FaceBytes = sizeof(GPUFacePlane) + sizeof(GPUFaceTopology);
+  static constexpr std::size_t FaceBytes = sizeof(GPUFacePlane) + sizeof(GPUFaceLinks);
   std::size_t Bytes() const;
+  /// The layout's #defines for the shader (FL_FACE_SIZE, FL_BRICK_SHIFT):
+  /// compiled in rather than uniforms, because llvmpipe runs both sides of
+  /// a branch, so that a uniform choice between a fetch and none still paid
+  /// the fetch (the flange's frames were 25 % slower).
+  std::string ShaderDefines() const;
+
+  // The records read as the shader reads them (vtkFaceLinkedStructureFS.glsl).
+  FaceId FrontLink(std::size_t f) const { return Links[f].Front & LinkMask; }
+  FaceId BackLink(std::size_t f) const
+  {
+    const std::uint32_t l = Links[f].Back & LinkMask;
+    return l == LinkNone ? NoFace : l;
+  }
+  bool IsBoundary(std::size_t f) const { return (Links[f].Back & LinkMask) == LinkNone; }
+  /// The face's flags as FlagBits (FaceLinkedStructure::Flags).
+  std::uint32_t Flags(std::size_t f) const;
+  std::uint32_t VertexBegin(std::size_t f) const
+  {
+    return VertexOffsets.empty() ? FaceSize * static_cast<std::uint32_t>(f) : VertexOffsets[f];
+  }
+  std::uint32_t VertexEnd(std::size_t f) const { return VertexBegin(f + 1); }
+  std::uint32_t VertexPointId(std::size_t k) const
+  {
+    return BrickShift ? BrickBases[k >> BrickShift] + VertexIds16[k] : VertexIds32[k];
+  }
 };
 
 class FaceLinkedTracer;
@@ -94,10 +179,11 @@ class FaceLinkedTracer;
 /// coordinates on every face). Otherwise (cell scalars) only the faces that
 /// may need a polygon test keep them: boundary faces, faces of non-convex
 /// cells, faces coplanar with another face of their cell, and fanned faces
-/// (their fans are their vertices); the others get an empty vertex range,
-/// and only the points those faces use are uploaded.
-/// Returns false when an index would not fit the float-encoded BVH (2^24).
-bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out);
+/// (their fans are their vertices); the others get an empty vertex range.
+/// Either way only the points those faces use are uploaded, renumbered.
+/// Returns false, and says why, when an index would not fit the
+/// float-encoded BVH (2^24) or the links (2^29 faces).
+bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out, std::string* why = nullptr);
 
 } // namespace facelinked
 

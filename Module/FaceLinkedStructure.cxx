@@ -34,11 +34,6 @@
 namespace facelinked
 {
 
-static_assert(PhiIsFront == FlagPhiIsFront && BetaIsFront == FlagBetaIsFront &&
-    FrontCellNonConvex == FlagFrontCellNonConvex && BackCellNonConvex == FlagBackCellNonConvex &&
-    WindingAlongNormal == FlagWindingAlongNormal && Fanned == FlagFanned,
-  "FlagBits and FaceLinkedConstants.h name the same bits");
-
 void CellFaces::Clear()
 {
   CellIds.clear();

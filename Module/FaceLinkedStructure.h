@@ -67,7 +67,7 @@ enum FlagBits : std::uint8_t
   WindingAlongNormal = 1u << 4,
   /// The face is intersected as a fan of triangles around its vertex
   /// average: its non-planarity exceeds FanNonPlanarity
-  /// (FaceLinkedConstants.h, where the bit is also named, FlagFanned).
+  /// (FaceLinkedConstants.h).
   Fanned = 1u << 5,
 };
 

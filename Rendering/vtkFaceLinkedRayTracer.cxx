@@ -116,9 +116,10 @@ int vtkFaceLinkedRayTracer::TraceRay(
   {
     if (!in.FloatTracer)
     {
-      if (!facelinked::PackForGPU(*in.Tracer, true, in.Packed))
+      std::string why;
+      if (!facelinked::PackForGPU(*in.Tracer, true, in.Packed, &why))
       {
-        this->LastError = "the boundary has more faces than the GPU BVH can address (2^24)";
+        this->LastError = why;
         return -1;
       }
       in.FloatTracer = std::make_unique<facelinked::FaceLinkedFloatTracer>(*in.Tracer, in.Packed,

@@ -60,9 +60,10 @@ namespace
 {
 
 // The fragment shader, its pieces substituted for its tags (the top of
-// vtkFaceLinkedVolumeMapperFS.glsl lists them) and the constants of
-// FaceLinkedConstants.h given as #defines.
-const std::string& FragmentShader()
+// vtkFaceLinkedVolumeMapperFS.glsl lists them), the constants of
+// FaceLinkedConstants.h given as #defines and the layout's variant
+// (GPUStructure::ShaderDefines) as further ones.
+std::string FragmentShader(const std::string& layoutDefines)
 {
   static const std::string source = []()
   {
@@ -75,14 +76,16 @@ const std::string& FragmentShader()
       { "//VTK::FaceLinked::MeanValue\n", vtkFaceLinkedMeanValueFS },
       { "//VTK::FaceLinked::Walk\n", vtkFaceLinkedWalkFS },
     };
-    vtkShaderProgram::Substitute(fs, "//VTK::FaceLinked::Constants\n", facelinked::ShaderDefines());
     for (const auto& piece : pieces)
     {
       vtkShaderProgram::Substitute(fs, piece.first, piece.second);
     }
     return fs;
   }();
-  return source;
+  std::string fs = source;
+  vtkShaderProgram::Substitute(
+    fs, "//VTK::FaceLinked::Constants\n", facelinked::ShaderDefines() + layoutDefines);
+  return fs;
 }
 
 // A full-screen-quad program with fragment shader fs, bound, and its VAO
@@ -127,7 +130,9 @@ struct GPUBuffer
   bool Upload(vtkOpenGLRenderWindow* rw, const std::vector<T>& data, int comps, int vtkType,
     unsigned int internalFormat, std::string& error, const char* what, int limit)
   {
-    const std::size_t texels = data.empty() ? 1 : data.size() * sizeof(T) / (comps * 4);
+    // Components are 4 bytes, or 2 for the 16-bit vertex ids.
+    const std::size_t texelBytes = comps * (vtkType == VTK_UNSIGNED_SHORT ? 2 : 4);
+    const std::size_t texels = data.empty() ? 1 : data.size() * sizeof(T) / texelBytes;
     GLint maxTexels = 0;
     glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxTexels);
     if (limit > 0 && limit < maxTexels)
@@ -147,7 +152,7 @@ struct GPUBuffer
     std::vector<T> placeholder;
     if (data.empty())
     {
-      placeholder.resize(comps * 4 / sizeof(T) > 0 ? comps * 4 / sizeof(T) : 1);
+      placeholder.resize(texelBytes / sizeof(T) > 0 ? texelBytes / sizeof(T) : 1);
     }
     const std::vector<T>& upload = data.empty() ? placeholder : data;
     this->Buffer->SetType(vtkOpenGLBufferObject::TextureBuffer);
@@ -203,7 +208,12 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   bool PartsOverlap = false;
   std::vector<std::int64_t> FrontCell, BackCell;
   facelinked::GPUStructure Packed;
-  GPUBuffer Planes, Topology, VertexIds, BVHNodes, BVHFaces;
+  GPUBuffer Planes, Links, VertexOffsets, VertexIds, BrickBases, BVHNodes, BVHFaces;
+  // The layout's variant (FaceLinkedGPULayout.h): the shader's #defines,
+  // and which of the optional buffers it reads.
+  std::string LayoutDefines;
+  bool OffsetsStored = false, BrickTable = false;
+  int FaceSize = 0, BrickShift = 0;
   // Scalars, rebuilt when the array or the geometry changes. They go to the
   // GPU normalised in double, u = (s - ScalarShift) * ScalarScale over the
   // array's finite range, so that float32 keeps their precision however
@@ -349,6 +359,17 @@ double vtkFaceLinkedVolumeMapper::GetBytesPerFace() const
   return nf ? static_cast<double>(this->Internals->GridBytes) / static_cast<double>(nf) : 0.0;
 }
 
+int vtkFaceLinkedVolumeMapper::GetVertexIdBits() const
+{
+  const vtkInternals& in = *this->Internals;
+  return in.GridBytes == 0 ? 0 : in.BrickShift > 0 ? 16 : 32;
+}
+
+bool vtkFaceLinkedVolumeMapper::GetImplicitVertexOffsets() const
+{
+  return this->Internals->GridBytes != 0 && this->Internals->FaceSize > 0;
+}
+
 double* vtkFaceLinkedVolumeMapper::GetBounds()
 {
   // The bounds of the finite points only: a point at infinity (or NaN) would
@@ -410,7 +431,8 @@ double* vtkFaceLinkedVolumeMapper::GetBounds()
 void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
 {
   vtkInternals& in = *this->Internals;
-  for (GPUBuffer* b : { &in.Planes, &in.Topology, &in.VertexIds, &in.BVHNodes, &in.BVHFaces,
+  for (GPUBuffer* b : { &in.Planes, &in.Links, &in.VertexOffsets, &in.VertexIds, &in.BrickBases,
+         &in.BVHNodes, &in.BVHFaces,
          &in.PointBuffer, &in.CellValues, &in.OpacityPrefix, &in.OpticalX, &in.OpticalY })
   {
     b->Release(w);
@@ -462,17 +484,26 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
     this->Tracer = std::make_unique<facelinked::FaceLinkedTracer>(
       this->Structure, this->Points.data(), static_cast<std::int64_t>(this->Points.size() / 3));
   }
-  if (!facelinked::PackForGPU(*this->Tracer, pointScalars, this->Packed))
+  if (!facelinked::PackForGPU(*this->Tracer, pointScalars, this->Packed, &error))
   {
-    error = "the boundary has more faces than the GPU BVH can address (2^24)";
     return false;
   }
   this->PackedForPoints = pointScalars;
+  this->LayoutDefines = this->Packed.ShaderDefines();
+  this->OffsetsStored = !this->Packed.VertexOffsets.empty();
+  this->BrickTable = this->Packed.BrickShift > 0 && this->Packed.BrickShift < 31;
+  this->FaceSize = static_cast<int>(this->Packed.FaceSize);
+  this->BrickShift = static_cast<int>(this->Packed.BrickShift);
   const int limit = self->MaximumTextureBufferTexels;
+  const facelinked::GPUStructure& g = this->Packed;
   const bool ok =
-    this->Planes.Upload(rw, this->Packed.Planes, 4, VTK_FLOAT, GL_RGBA32F, error, "face planes", limit) &&
-    this->Topology.Upload(rw, this->Packed.Topology, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "face links", limit) &&
-    this->VertexIds.Upload(rw, this->Packed.VertexIds, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "vertex ids", limit) &&
+    this->Planes.Upload(rw, g.Planes, 4, VTK_FLOAT, GL_RGBA32F, error, "face planes", limit) &&
+    this->Links.Upload(rw, g.Links, 2, VTK_UNSIGNED_INT, GL_RG32UI, error, "face links", limit) &&
+    this->VertexOffsets.Upload(rw, g.VertexOffsets, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "vertex offsets", limit) &&
+    (g.BrickShift
+        ? this->VertexIds.Upload(rw, g.VertexIds16, 4, VTK_UNSIGNED_SHORT, GL_RGBA16UI, error, "vertex ids", limit)
+        : this->VertexIds.Upload(rw, g.VertexIds32, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "vertex ids", limit)) &&
+    this->BrickBases.Upload(rw, g.BrickBases, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "brick bases", limit) &&
     this->BVHNodes.Upload(rw, this->Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, error, "BVH nodes", limit) &&
     this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit);
   // The GPU holds them now; only the points stay (UploadScalars writes each
@@ -493,8 +524,11 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   this->Structure = facelinked::FaceLinkedStructure();
   std::vector<double>().swap(this->Points);
   std::vector<facelinked::GPUFacePlane>().swap(this->Packed.Planes);
-  std::vector<facelinked::GPUFaceTopology>().swap(this->Packed.Topology);
-  std::vector<std::uint32_t>().swap(this->Packed.VertexIds);
+  std::vector<facelinked::GPUFaceLinks>().swap(this->Packed.Links);
+  std::vector<std::uint32_t>().swap(this->Packed.VertexOffsets);
+  std::vector<std::uint16_t>().swap(this->Packed.VertexIds16);
+  std::vector<std::uint32_t>().swap(this->Packed.VertexIds32);
+  std::vector<std::uint32_t>().swap(this->Packed.BrickBases);
   std::vector<facelinked::GPUBVHNode>().swap(this->Packed.BVHNodes);
   std::vector<std::uint32_t>().swap(this->Packed.BVHFaces);
   if (!ok)
@@ -541,7 +575,7 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadScalars(vtkFaceLinkedVolumeM
   {
     for (std::size_t i = 0; i < pts.size(); ++i)
     {
-      pts[i].Scalar = normalised(static_cast<vtkIdType>(i));
+      pts[i].Scalar = normalised(static_cast<vtkIdType>(this->Packed.PointIds[i]));
     }
   }
   const int limit = self->MaximumTextureBufferTexels;
@@ -667,7 +701,8 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadTransferFunction(vtkFaceLink
     this->OpticalShift = this->ScalarShift;
     this->OpticalScale = this->ScalarScale;
   }
-  this->GridBytes = this->Planes.Bytes + this->Topology.Bytes + this->VertexIds.Bytes +
+  this->GridBytes = this->Planes.Bytes + this->Links.Bytes + this->VertexOffsets.Bytes +
+    this->VertexIds.Bytes + this->BrickBases.Bytes +
     this->BVHNodes.Bytes + this->BVHFaces.Bytes + this->PointBuffer.Bytes + this->CellValues.Bytes;
   self->GPUMemoryBytes = static_cast<vtkIdType>(this->GridBytes) + 16 * self->TransferFunctionSize +
     static_cast<vtkIdType>(this->OpacityPrefix.Bytes);
@@ -770,7 +805,8 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   const Viewport& vp, facelinked::InterpolationMode mode, bool preIntegrated, std::string& error)
 {
   const double unitDistance = vol->GetProperty()->GetScalarOpacityUnitDistance(0);
-  vtkShaderProgram* program = ReadyQuadProgram(rw, FragmentShader().c_str(), this->VAO,
+  const std::string fs = FragmentShader(this->LayoutDefines);
+  vtkShaderProgram* program = ReadyQuadProgram(rw, fs.c_str(), this->VAO,
     this->PreparedProgram, "the face-linked ray-casting shader", error);
   if (!program)
   {
@@ -881,7 +917,10 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
     vtkTextureObject* Texture;
   };
   const Binding bindings[] = { { "uFacePlanes", this->Planes.Texture },
-    { "uFaceTopology", this->Topology.Texture }, { "uVertexIds", this->VertexIds.Texture },
+    { "uFaceLinks", this->Links.Texture }, { "uVertexIds", this->VertexIds.Texture },
+    // The layout's optional buffers, only where its variant declares them.
+    { "uVertexOffsets", this->OffsetsStored ? this->VertexOffsets.Texture.GetPointer() : nullptr },
+    { "uBrickBases", this->BrickTable ? this->BrickBases.Texture.GetPointer() : nullptr },
     { "uPoints", this->PointBuffer.Texture }, { "uFaceCellValues", this->CellValues.Texture },
     { "uBVHNodes", this->BVHNodes.Texture }, { "uBVHFaces", this->BVHFaces.Texture },
     { "uTransferFunction", this->TransferTexture }, { "uOpaqueDepth", this->DepthTexture },
@@ -894,6 +933,10 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   this->BoundTextures.clear();
   for (const Binding& b : bindings)
   {
+    if (!b.Texture)
+    {
+      continue;
+    }
     b.Texture->Activate();
     program->SetUniformi(b.Name, b.Texture->GetTextureUnit());
     this->BoundTextures.push_back(b.Texture);

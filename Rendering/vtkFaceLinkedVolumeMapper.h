@@ -222,6 +222,16 @@ public:
   double GetBytesPerFace() const;
 
   /**
+   * How the uploaded grid stores its face-vertex point ids: 16 (brick-local
+   * ids, where the point numbering has the locality for them) or 32 bits;
+   * and whether its faces' vertex offsets are implicit (every face has the
+   * same number of vertices). 0 / false before an upload.
+   * Module/FaceLinkedGPULayout.h has the layout.
+   */
+  int GetVertexIdBits() const;
+  bool GetImplicitVertexOffsets() const;
+
+  /**
    * Nodes of the piecewise-linear (colour, extinction) function the last
    * pre-integrating render used (0 when it did not pre-integrate). On the
    * GPU they take 20 bytes each, besides the 512 x 512 float psi table.

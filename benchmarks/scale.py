@@ -268,6 +268,8 @@ def worker(case, size, frames, cache):
     row["frame_s"] = statistics.median(times)
     row["gpu_bytes"] = mapper.GetGPUMemoryBytes()
     row["gpu_bytes_per_face"] = mapper.GetBytesPerFace()
+    row["vertex_id_bits"] = mapper.GetVertexIdBits()
+    row["implicit_offsets"] = "yes" if mapper.GetImplicitVertexOffsets() else "no"
     row["gpu_bytes_per_cell"] = row["gpu_bytes"] / row["cells"]
     row["incomplete"] = mapper.GetNumberOfIncompleteRays()
     row["render_peak_gb"] = peak_rss() / 1e9
@@ -278,7 +280,7 @@ def worker(case, size, frames, cache):
 COLUMNS = ["case", "cells", "points", "faces", "refs", "grid_mb", "input_s", "build_s",
            "build_ns_per_ref", "rss_before_build_gb", "build_peak_gb", "build_extra_gb",
            "cpu_bytes_per_face", "first_frame_s", "frame_s", "gpu_bytes", "gpu_bytes_per_face",
-           "gpu_bytes_per_cell", "incomplete", "render_peak_gb", "ranks", "rank_peak_gb",
+           "vertex_id_bits", "implicit_offsets", "gpu_bytes_per_cell", "incomplete", "render_peak_gb", "ranks", "rank_peak_gb",
            "total_peak_gb", "rmse_vs_np1", "max_vs_np1", "fit", "error"]
 
 
@@ -392,8 +394,9 @@ def write(rows, out):
     single = [r for r in rows if "ranks" not in r]
     mpi = [r for r in rows if "ranks" in r]
     tables = [(single, ["case", "cells", "faces", "build_s", "build_ns_per_ref", "build_peak_gb",
-                        "gpu_bytes_per_face", "gpu_bytes_per_cell", "first_frame_s", "frame_s",
-                        "incomplete", "render_peak_gb", "fit"]),
+                        "gpu_bytes_per_face", "vertex_id_bits", "implicit_offsets",
+                        "gpu_bytes_per_cell", "first_frame_s", "frame_s", "incomplete",
+                        "render_peak_gb", "fit"]),
               (mpi, ["case", "ranks", "first_frame_s", "frame_s", "rank_peak_gb", "total_peak_gb",
                      "rmse_vs_np1", "max_vs_np1", "fit"])]
     with open(os.path.join(out, "scale.md"), "w") as f:
@@ -436,7 +439,7 @@ def main(argv=None):
         rows.append(row)
         print("  " + ", ".join(f"{k} {fmt(row.get(k))}" for k in
                                ("cells", "faces", "build_s", "build_peak_gb", "gpu_bytes_per_face",
-                                "first_frame_s", "frame_s", "incomplete", "fit", "error")
+                                "vertex_id_bits", "first_frame_s", "frame_s", "incomplete", "fit", "error")
                                if row.get(k) is not None), flush=True)
         write(rows, args.out)
     if args.mpi is not None:

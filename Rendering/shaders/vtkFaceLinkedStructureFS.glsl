@@ -1,38 +1,49 @@
 //VTK::FaceLinked::Structure::Dec
 // vtkFaceLinkedStructureFS.glsl: access to the face-linked structure's GPU
-// records (Module/FaceLinkedGPULayout.h documents them), as
-// FaceLinkedFloatTracer's view (Module/FaceLinkedFloatTracer.cxx) reads
-// them in C++. Part of vtkFaceLinkedVolumeMapperFS.glsl.
+// records (Module/FaceLinkedGPULayout.h documents them), as GPUStructure's
+// accessors read them in C++ for FaceLinkedFloatTracer's view
+// (Module/FaceLinkedFloatTracer.cxx). Part of vtkFaceLinkedVolumeMapperFS.glsl.
 
-uniform samplerBuffer uFacePlanes;   // plane (n, d); a fanned face: its fan's centre
-uniform usamplerBuffer uFaceTopology; // front link, back link, flags, first vertex
-uniform usamplerBuffer uVertexIds;   // four point ids per texel
-uniform samplerBuffer uPoints;        // (x, y, z, normalised point scalar)
-uniform int uMaxLoop;                 // faces of the largest cell
-uniform float uDiagonal;              // of the grid, local units
+uniform samplerBuffer uFacePlanes;     // plane (n, d); a fanned face: its fan's centre
+uniform usamplerBuffer uFaceLinks;     // front word, back word: link and flags
+uniform usamplerBuffer uVertexIds;     // four point ids per texel, 16 or 32 bits
+uniform samplerBuffer uPoints;          // (x, y, z, normalised point scalar)
+// The layout's variants are #defines (GPUStructure::ShaderDefines):
+// FL_FACE_SIZE, the vertices of every face (0: they differ, and offsets are
+// stored), and FL_BRICK_SHIFT (0: 32-bit ids; 31: 16-bit ids in one brick
+// based at 0; otherwise 16-bit ids in bricks of 2^FL_BRICK_SHIFT).
+#if FL_FACE_SIZE == 0
+uniform usamplerBuffer uVertexOffsets; // first vertex reference of each face
+#endif
+#if FL_BRICK_SHIFT > 0 && FL_BRICK_SHIFT < 31
+uniform usamplerBuffer uBrickBases;    // the lowest point id of each brick
+#endif
+uniform int uMaxLoop;                   // faces of the largest cell
+uniform float uDiagonal;                // of the grid, local units
 
 const uint NoFace = 0xFFFFFFFFu;
 const float Infinity = 3.0e38;
 
-uvec4 Topology(uint f) { return texelFetch(uFaceTopology, int(f)); }
+uvec2 Links(uint f) { return texelFetch(uFaceLinks, int(f)).xy; }
 
 // The paper's TRAVERSEFACES step: the next face of the cell on side
-// `front` of f, and the side of it that cell is on.
+// `front` of f, and the side of it that cell is on, from one word.
 void Next(inout uint f, inout bool front)
 {
-  uvec4 t = Topology(f);
-  uint next = front ? t.x : t.y;
-  front = (t.z & (front ? FL_FLAG_PHI_IS_FRONT : FL_FLAG_BETA_IS_FRONT)) != 0u;
-  f = next;
+  uvec2 l = Links(f);
+  uint w = front ? l.x : l.y;
+  front = (w & FL_LINK_SIDE_IS_FRONT) != 0u;
+  f = w & FL_LINK_MASK;
 }
 
-bool IsBoundary(uint f) { return Topology(f).y == NoFace; }
+bool IsBoundary(uint f) { return (Links(f).y & FL_LINK_MASK) == FL_LINK_NONE; }
 bool CellIsNonConvex(uint f, bool front)
 {
-  return (Topology(f).z & (front ? FL_FLAG_FRONT_CELL_NON_CONVEX : FL_FLAG_BACK_CELL_NON_CONVEX)) != 0u;
+  uvec2 l = Links(f);
+  return ((front ? l.x : l.y) & FL_LINK_CELL_NON_CONVEX) != 0u;
 }
-bool IsFanned(uint f) { return (Topology(f).z & FL_FLAG_FANNED) != 0u; }
-bool WindingAlongNormal(uint f) { return (Topology(f).z & FL_FLAG_WINDING_ALONG_NORMAL) != 0u; }
+bool IsFanned(uint f) { return (Links(f).x & FL_LINK_FANNED) != 0u; }
+bool WindingAlongNormal(uint f) { return (Links(f).y & FL_LINK_WINDING_ALONG_NORMAL) != 0u; }
 
 vec4 PlaneTowards(uint f, bool front)
 {
@@ -42,8 +53,19 @@ vec4 PlaneTowards(uint f, bool front)
 
 vec3 FanCentre(uint f) { return texelFetch(uFacePlanes, int(f)).xyz; }
 
-uint VertexBegin(uint f) { return Topology(f).w; }
-uint VertexEnd(uint f) { return Topology(f + 1u).w; }
-uint VertexPointId(uint k) { return texelFetch(uVertexIds, int(k >> 2u))[k & 3u]; }
+#if FL_FACE_SIZE > 0
+uint VertexBegin(uint f) { return uint(FL_FACE_SIZE) * f; }
+#else
+uint VertexBegin(uint f) { return texelFetch(uVertexOffsets, int(f)).x; }
+#endif
+uint VertexEnd(uint f) { return VertexBegin(f + 1u); }
+uint VertexPointId(uint k)
+{
+  uint id = texelFetch(uVertexIds, int(k >> 2u))[k & 3u];
+#if FL_BRICK_SHIFT > 0 && FL_BRICK_SHIFT < 31
+  id += texelFetch(uBrickBases, int(k >> uint(FL_BRICK_SHIFT))).x;
+#endif
+  return id;
+}
 vec4 VertexPointAndScalar(uint k) { return texelFetch(uPoints, int(VertexPointId(k))); }
 vec3 VertexPoint(uint k) { return VertexPointAndScalar(k).xyz; }

@@ -260,21 +260,24 @@ int RunConcaveCells()
 }
 
 // PackForGPU's records read back against the structure they pack, field by
-// field as FaceLinkedGPULayout.h documents them: links, flags and vertex
-// offsets (with the sentinel), planes (a fanned face: its fan's centre),
-// every kept polygon's points in float, and a BVH that holds each boundary
+// field as FaceLinkedGPULayout.h documents them: links and flags in the
+// link words, vertex offsets (implicit where every face has the same size),
+// planes (a fanned face: its fan's centre), every kept polygon's points in
+// float through the 16- or 32-bit ids, and a BVH that holds each boundary
 // face once in a leaf whose box holds its vertices.
 int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStructure& s,
   const GPUStructure& g, bool allPolygons)
 {
   const std::size_t nf = s.NumberOfFaces();
-  CHECK(g.Planes.size() == nf && g.Topology.size() == nf + 1);
-  CHECK(g.Topology[nf].FrontLink == NoFace && g.VertexIds.size() % 4 == 0 &&
-    g.VertexIds.size() - g.Topology[nf].FirstVertex < 4);
+  CHECK(g.Planes.size() == nf && g.Links.size() == nf);
+  CHECK(g.VertexOffsets.empty() ? g.FaceSize > 0 : g.VertexOffsets.size() == nf + 1 && g.FaceSize == 0);
+  const std::size_t ids = g.BrickShift ? g.VertexIds16.size() : g.VertexIds32.size();
+  CHECK((g.BrickShift ? g.VertexIds32.empty() : g.VertexIds16.empty() && g.BrickBases.empty()));
+  CHECK(ids % 4 == 0 && ids - g.VertexEnd(nf - 1) < 4);
   for (std::size_t f = 0; f < nf; ++f)
   {
-    const GPUFaceTopology& t = g.Topology[f];
-    CHECK(t.FrontLink == s.FrontLink[f] && t.BackLink == s.BackLink[f] && t.Flags == s.Flags[f]);
+    CHECK(g.FrontLink(f) == s.FrontLink[f] && g.BackLink(f) == s.BackLink[f] && g.Flags(f) == s.Flags[f]);
+    CHECK(g.IsBoundary(f) == s.IsBoundary(static_cast<FaceId>(f)));
     const GPUFacePlane& p = g.Planes[f];
     const glm::dvec4 want = (s.Flags[f] & Fanned)
       ? glm::dvec4(tracer.FanCentre(static_cast<FaceId>(f)), 0.0)
@@ -282,22 +285,21 @@ int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStruct
     CHECK(p.Nx == static_cast<float>(want.x) && p.Ny == static_cast<float>(want.y) &&
       p.Nz == static_cast<float>(want.z) && p.D == static_cast<float>(want.w));
     const std::size_t n = static_cast<std::size_t>(s.VertexOffsets[f + 1] - s.VertexOffsets[f]);
-    const std::size_t kept = g.Topology[f + 1].FirstVertex - t.FirstVertex;
+    const std::size_t kept = g.VertexEnd(f) - g.VertexBegin(f);
     // A face keeps all of its polygon or none of it; the compact layout
     // drops only interior faces of planar convex cells.
     CHECK(kept == n || (kept == 0 && !allPolygons && !s.IsBoundary(static_cast<FaceId>(f)) &&
                          !(s.Flags[f] & (Fanned | FrontCellNonConvex | BackCellNonConvex))));
     for (std::size_t k = 0; k < kept; ++k)
     {
-      const std::uint32_t id = g.VertexIds[t.FirstVertex + k];
+      const std::uint32_t id = g.VertexPointId(g.VertexBegin(f) + k);
       CHECK(id < g.Points.size());
       const glm::dvec3 x = tracer.LocalPoint(s.VertexIds[s.VertexOffsets[f] + k]);
       const GPUPoint& q = g.Points[id];
       CHECK(q.X == static_cast<float>(x.x) && q.Y == static_cast<float>(x.y) &&
         q.Z == static_cast<float>(x.z));
-      // The full layout keeps the grid's point numbering (point scalars
-      // index it).
-      CHECK(!allPolygons || static_cast<std::int64_t>(id) == s.VertexIds[s.VertexOffsets[f] + k]);
+      // Each GPU point names its input point (point scalars go through it).
+      CHECK(g.PointIds.size() == g.Points.size() && g.PointIds[id] == s.VertexIds[s.VertexOffsets[f] + k]);
     }
   }
   std::vector<int> seen(nf, 0);
@@ -329,7 +331,8 @@ int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStruct
   {
     CHECK(seen[f] == (s.IsBoundary(static_cast<FaceId>(f)) ? 1 : 0));
   }
-  CHECK(g.Bytes() == g.Planes.size() * 16 + g.Topology.size() * 16 + g.VertexIds.size() * 4 +
+  CHECK(g.Bytes() == g.Planes.size() * 16 + g.Links.size() * 8 + g.VertexOffsets.size() * 4 +
+      g.VertexIds16.size() * 2 + g.VertexIds32.size() * 4 + g.BrickBases.size() * 4 +
       g.Points.size() * 16 + g.BVHNodes.size() * 32 + g.BVHFaces.size() * 4);
   return 0;
 }
@@ -373,7 +376,7 @@ int RunCompactLayout()
   for (std::size_t f = 0; f < s.NumberOfFaces(); ++f)
   {
     fanned += (s.Flags[f] & Fanned) ? 1 : 0;
-    without += compact.Topology[f + 1].FirstVertex == compact.Topology[f].FirstVertex ? 1 : 0;
+    without += compact.VertexEnd(f) == compact.VertexBegin(f) ? 1 : 0;
   }
   const FaceLinkedFloatTracer a(tracer, all, 1 << 14), b(tracer, compact, 1 << 14);
   int rays = 0, differ = 0, failed = 0;

@@ -480,10 +480,11 @@ def test_errors_are_reported_not_fatal():
 
 
 def test_vertex_ids_four_per_texel():
-    """Hexahedra with point scalars: 4 vertex ids per face, F + 1 topology
-    records. Under a texel limit of F + 1 the ids fit only four to a texel
-    (as the 194M ids of a 16M-cell block fit llvmpipe's 2^27 texels), and
-    the picture is the one without a limit."""
+    """Hexahedra with point scalars: 4 vertex ids per face, F planes and F
+    link records, no offsets (every face has 4 vertices). Under a texel
+    limit of F the ids fit only four to a texel (as the 194M ids of a
+    16M-cell block fit llvmpipe's 2^27 texels), and the picture is the one
+    without a limit."""
     grid = M.perturbed_hex_block(6, 0.2, seed=4)
     faces = build(grid)[0].GetNumberOfFaces()
     out, prop, ren = default_scene(grid, "pscalar", "point")
@@ -504,12 +505,13 @@ def test_vertex_ids_four_per_texel():
         vol.SetProperty(prop2)
         ren2.AddVolume(vol)
         win.Render()
-        return scene.grab_rgb(win), mapper
-    image, mapper = limited(faces + 1)
+        return scene.grab_rgb(win), mapper, win
+    image, mapper, win = limited(faces)
     assert not mapper.GetLastError(), mapper.GetLastError()
     assert mapper.GetNumberOfIncompleteRays() == 0
+    assert mapper.GetImplicitVertexOffsets() and mapper.GetVertexIdBits() == 16
     assert np.array_equal(image, free)
-    _, mapper = limited(faces)  # the sentinel topology record no longer fits
+    _, mapper, _ = limited(faces - 1)  # the planes no longer fit
     assert "GL_MAX_TEXTURE_BUFFER_SIZE" in mapper.GetLastError()
 
 
@@ -520,7 +522,7 @@ def test_gpu_memory_per_face():
     _, point_mapper, win2 = scene.gpu_image(out2, ren2, prop2, 32, 32, "pscalar", "point")
     faces = build(M.voronoi_box(100, seed=2))[0].GetNumberOfFaces()
     for m in (cell_mapper, point_mapper):
-        assert m.GetBytesPerFace() >= 32  # the per-face records at least
+        assert m.GetBytesPerFace() >= 24  # the per-face records at least
         # The colour/opacity table (16 bytes per entry) and its visible-entry
         # prefix counts (4 bytes per entry); nothing else besides the grid's
         # buffers in the default mode (pre-integration does not apply to the
@@ -534,28 +536,35 @@ def test_gpu_memory_per_face():
         assert abs(m.GetBytesPerFace() * faces + table - m.GetGPUMemoryBytes()) < 1e-6
     # The grid's buffers from the layout (FaceLinkedGPULayout.h) and the
     # structure's own counts, not from the mapper's sums: per face a plane
-    # and a topology record (16 + 16 bytes, one sentinel record more), four
-    # bytes per vertex id (padded to a multiple of four), 16 per point, and
-    # a BVH of the B boundary faces: 4 bytes per face and 32 per node, of
-    # which a binary tree with a face or more per leaf has 1 to 2B - 1.
-    # Point scalars keep every polygon and point (and their empty buffer of
-    # cell values holds one 8-byte texel, as every empty buffer does); cell
-    # scalars add 8 bytes per face and keep at most that.
+    # and a link record (16 + 8 bytes), a vertex offset (4 bytes, one more
+    # for the end: Voronoi faces differ in size), two bytes per vertex id
+    # (fewer than 65,536 points: 16-bit ids in one brick, whose base the
+    # shader does not read but which takes its texel; padded to a multiple
+    # of four), 16 per point the faces name, and a BVH of the B boundary
+    # faces: 4 bytes per face and 32 per node, of which a binary tree with
+    # a face or more per leaf has 1 to 2B - 1. Point scalars keep every
+    # polygon (and their empty buffer of cell values holds one 8-byte
+    # texel, as every empty buffer does); cell scalars add 8 bytes per face
+    # and keep at most that.
     f = build(M.voronoi_box(100, seed=2))[0]
-    offsets = vtk_to_numpy(f.GetOutput().GetFieldData().GetAbstractArray("FaceLinked.VertexOffsets"))
+    fd = f.GetOutput().GetFieldData()
+    offsets = vtk_to_numpy(fd.GetAbstractArray("FaceLinked.VertexOffsets"))
+    ids = vtk_to_numpy(fd.GetAbstractArray("FaceLinked.VertexIds"))
     refs, boundary = int(offsets[-1]), f.GetNumberOfBoundaryFaces()
-    points = f.GetOutput().GetNumberOfPoints()
-    fixed = 32 * faces + 16 + 4 * (-(-refs // 4) * 4) + 16 * points + 4 * boundary
+    points = len(np.unique(ids))
+    assert points < 65536
+    fixed = 28 * faces + 4 + 2 * (-(-refs // 4) * 4) + 4 + 16 * points + 4 * boundary
     grid_bytes = {m: round(m.GetBytesPerFace() * faces) for m in (cell_mapper, point_mapper)}
     print("point mapper:", grid_bytes[point_mapper], "bytes; records and points", fixed,
           "; BVH nodes at most", 32 * (2 * boundary - 1))
+    assert point_mapper.GetVertexIdBits() == 16 and not point_mapper.GetImplicitVertexOffsets()
     nodes, rest = divmod(grid_bytes[point_mapper] - fixed - 8, 32)
     assert rest == 0 and 1 <= nodes <= 2 * boundary - 1, (nodes, rest)
-    assert 40 * faces + 16 + 4 * boundary + 32 <= grid_bytes[cell_mapper] <= \
+    assert 36 * faces + 4 + 4 * boundary + 32 <= grid_bytes[cell_mapper] <= \
         fixed + 8 * faces + 32 * (2 * boundary - 1)
     # Cell scalars add 8 bytes per face but drop the polygons of the faces
     # that never need a polygon test (interior faces of convex cells).
-    assert cell_mapper.GetBytesPerFace() < point_mapper.GetBytesPerFace() - 8.0
+    assert cell_mapper.GetBytesPerFace() < point_mapper.GetBytesPerFace() - 4.0
     win1.Finalize()
     assert cell_mapper.GetGPUMemoryBytes() == 0  # released with the context
 
@@ -1138,7 +1147,9 @@ def test_mode_fallback_and_bytes_per_face():
         win.Finalize()
     assert per_mode["cell"][0] == 2  # point data: cell-constant is not possible
     assert per_mode["meanvalue"] == (3, per_mode["linear"][1])
-    assert cell_bytes < per_mode["linear"][1] - 8.0
+    # 8 bytes of cell values per face, but the polygons of interior faces
+    # of convex cells dropped (2 bytes per vertex id at 16 bits).
+    assert cell_bytes < per_mode["linear"][1]
 
 
 def test_loop_budget_gives_up_rays_instead_of_wrong_pixels():
