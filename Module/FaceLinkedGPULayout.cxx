@@ -173,6 +173,80 @@ void NarrowIds(GPUStructure& g)
   std::vector<std::uint32_t>().swap(g.VertexIds32);
 }
 
+// True when every brick of 2^8 references spans fewer than BrickSpan ids
+// (the smallest bricks NarrowIds tries).
+bool SmallBricksFit(const std::vector<std::uint32_t>& ids)
+{
+  for (std::size_t b = 0; b < ids.size(); b += 256)
+  {
+    const auto [lo, hi] = std::minmax_element(ids.begin() + b, ids.begin() + std::min(b + 256, ids.size()));
+    if (*hi - *lo >= BrickSpan)
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Renumbers the input point ids in g.VertexIds32 to the GPU's points, and
+// fills g.Points and g.PointIds: only the points the faces name, in input
+// order (which keeps whatever locality the input numbering has, as a
+// block's lattice order), or, where that order has too little locality for
+// 16-bit ids, in the order the faces first name them. OpenFOAM's
+// polyDualMesh, for example, numbers the dual points by kind (cell
+// centres, then face centres, then points); the faces' order has locality,
+// as a cell's faces are stored together and neighbouring cells share
+// points. First-naming order is not always better: in a lattice it numbers
+// the first two layers of points together, and on the 16M-cell block the
+// second layer's cells then span more than 65,536 ids.
+void NumberPoints(const FaceLinkedTracer& tracer, GPUStructure& g)
+{
+  std::uint32_t numPoints = 0;
+  for (std::uint32_t id : g.VertexIds32)
+  {
+    numPoints = std::max(numPoints, id + 1);
+  }
+  constexpr std::uint32_t unset = 0xFFFFFFFFu;
+  std::vector<std::uint32_t> index(numPoints, unset);
+  for (std::uint32_t id : g.VertexIds32)
+  {
+    index[id] = 0;
+  }
+  std::uint32_t next = 0;
+  for (std::uint32_t& i : index)
+  {
+    i = i == unset ? unset : next++;
+  }
+  std::vector<std::uint32_t> ids(g.VertexIds32.size());
+  for (std::size_t k = 0; k < ids.size(); ++k)
+  {
+    ids[k] = index[g.VertexIds32[k]];
+  }
+  if (!SmallBricksFit(ids))
+  {
+    std::fill(index.begin(), index.end(), unset);
+    next = 0;
+    for (std::size_t k = 0; k < ids.size(); ++k)
+    {
+      std::uint32_t& i = index[g.VertexIds32[k]];
+      i = i == unset ? next++ : i;
+      ids[k] = i;
+    }
+  }
+  g.Points.resize(next);
+  g.PointIds.resize(next);
+  for (std::uint32_t id = 0; id < numPoints; ++id)
+  {
+    if (index[id] != unset)
+    {
+      const glm::dvec3 p = tracer.LocalPoint(id);
+      g.Points[index[id]] = { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f };
+      g.PointIds[index[id]] = id;
+    }
+  }
+  g.VertexIds32.swap(ids);
+}
+
 } // namespace
 
 bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& out, std::string* why)
@@ -193,32 +267,6 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
   out.VertexOffsets.resize(nf + 1);
   const std::vector<char> need =
     allPolygons ? std::vector<char>(nf, 1) : FacesNeedingPolygons(s, tracer.Diagonal());
-  // Points: those of the faces that keep their polygons, numbered in the
-  // order the faces first name them. The numbering of the input need not
-  // have locality (OpenFOAM's polyDualMesh numbers the dual points by kind:
-  // cell centres, then face centres, then points), and the 16-bit ids need
-  // it (NarrowIds); the faces' order has it, as a cell's faces are stored
-  // together and neighbouring cells share points.
-  std::int64_t numPoints = 0;
-  for (std::int64_t id : s.VertexIds)
-  {
-    numPoints = std::max(numPoints, id + 1);
-  }
-  constexpr std::uint32_t unset = 0xFFFFFFFFu;
-  std::vector<std::uint32_t> gpuIndex(static_cast<std::size_t>(numPoints), unset);
-  auto pointIndex = [&](std::int64_t id) -> std::uint32_t
-  {
-    std::uint32_t& g = gpuIndex[static_cast<std::size_t>(id)];
-    if (g == unset)
-    {
-      g = static_cast<std::uint32_t>(out.Points.size());
-      const glm::dvec3 p = tracer.LocalPoint(id);
-      out.Points.push_back(
-        { static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), 0.f });
-      out.PointIds.push_back(id);
-    }
-    return g;
-  };
   for (std::size_t f = 0; f < nf; ++f)
   {
     // A fanned face's record holds its fan's centre (computed in double,
@@ -234,10 +282,20 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
     {
       for (std::int64_t k = s.VertexOffsets[f]; k < s.VertexOffsets[f + 1]; ++k)
       {
-        out.VertexIds32.push_back(pointIndex(s.VertexIds[k]));
+        if (s.VertexIds[k] >= 0xFFFFFFFFll)
+        {
+          if (why)
+          {
+            *why = "face " + std::to_string(f) + " names point " + std::to_string(s.VertexIds[k]) +
+              ", beyond the GPU's 32-bit point ids";
+          }
+          return false;
+        }
+        out.VertexIds32.push_back(static_cast<std::uint32_t>(s.VertexIds[k]));
       }
     }
   }
+  NumberPoints(tracer, out);
   out.VertexOffsets[nf] = static_cast<std::uint32_t>(out.VertexIds32.size());
   // Faces of one size need no offsets (FaceSize n: face f starts at n f).
   const std::uint32_t size0 = nf ? out.VertexOffsets[1] : 0u;

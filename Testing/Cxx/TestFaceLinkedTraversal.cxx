@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <string>
 
@@ -409,6 +410,72 @@ int RunCompactLayout()
 
 } // namespace
 
+// The GPU's point numbering and 16-bit ids (FaceLinkedGPULayout.cxx,
+// NumberPoints and NarrowIds) on a block of 44^3 hexahedra (91,125 points,
+// more than 16-bit ids reach): in lattice order the input order is kept
+// (compacted, so monotone); with the point ids scrambled the input order has
+// no locality, and the order the faces first name the points gives 16-bit
+// ids again. Either way every record reads back as the structure.
+int RunPointNumbering()
+{
+  const int n = 44;
+  HexBlock block(n, n, n);
+  const std::int64_t np = block.Cells.NumberOfPoints;
+  std::vector<std::int64_t> perm(static_cast<std::size_t>(np));
+  std::iota(perm.begin(), perm.end(), 0);
+  std::mt19937 rng(11);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  std::vector<double> scrambledPoints(block.Points.size());
+  for (std::int64_t i = 0; i < np; ++i)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      scrambledPoints[3 * perm[i] + c] = block.Points[3 * i + c];
+    }
+  }
+  CellFaces scrambled;
+  scrambled.Clear();
+  scrambled.Points = scrambledPoints.data();
+  scrambled.NumberOfPoints = np;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+      {
+        auto id = [&](int a, int b, int c) { return perm[static_cast<std::size_t>(block.Id(a, b, c))]; };
+        const std::int64_t p[8] = { id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k),
+          id(i, j + 1, k), id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1),
+          id(i, j + 1, k + 1) };
+        const int faces[6][4] = { { 0, 3, 2, 1 }, { 4, 5, 6, 7 }, { 0, 1, 5, 4 },
+          { 2, 3, 7, 6 }, { 0, 4, 7, 3 }, { 1, 2, 6, 5 } };
+        scrambled.BeginCell(block.CellId(i, j, k));
+        for (const auto& f : faces)
+        {
+          const std::int64_t q[4] = { p[f[0]], p[f[1]], p[f[2]], p[f[3]] };
+          scrambled.AddFace(q, 4);
+        }
+        scrambled.EndCell();
+      }
+  for (const bool scramble : { false, true })
+  {
+    const CellFaces& cells = scramble ? scrambled : block.Cells;
+    FaceLinkedStructure s;
+    CHECK(BuildFaceLinkedStructure(cells, s).Ok);
+    FaceLinkedTracer tracer(s, cells.Points, np);
+    GPUStructure g;
+    CHECK(PackForGPU(tracer, true, g));
+    CHECK(RecordsMatchStructure(tracer, s, g, true) == 0);
+    const bool monotone = std::is_sorted(g.PointIds.begin(), g.PointIds.end());
+    std::cout << (scramble ? "scrambled" : "lattice") << " point ids: " << g.Points.size()
+              << " points, " << (g.BrickShift ? 16 : 32) << "-bit ids in bricks of 2^" << g.BrickShift
+              << ", input order " << (monotone ? "kept" : "replaced") << ", "
+              << static_cast<double>(g.Bytes()) / static_cast<double>(s.NumberOfFaces()) << " bytes per face\n";
+    CHECK(g.Points.size() == static_cast<std::size_t>(np) && g.FaceSize == 4);
+    CHECK(g.BrickShift >= 8 && g.BrickShift < 31 && !g.BrickBases.empty());
+    CHECK(monotone != scramble);
+  }
+  return 0;
+}
+
 int main()
 {
   int failures = 0;
@@ -418,5 +485,6 @@ int main()
   failures += RunBlock(1e6, glm::dvec3(0.0), 4, "block scaled by 1e6");
   failures += RunConcaveCells();
   failures += RunCompactLayout();
+  failures += RunPointNumbering();
   return failures ? 1 : 0;
 }
