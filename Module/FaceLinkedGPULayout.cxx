@@ -159,8 +159,8 @@ void NarrowIds(GPUStructure& g)
   if (lo.size() == 1)
   {
     // One brick: every reference index is below 2^31, and its base is 0
-    // (the points are numbered from the first face's), so the shader
-    // needs no table (FL_BRICK_SHIFT 31).
+    // (NumberPoints numbers the GPU's points from 0, all in this brick),
+    // so the shader needs no table (FL_BRICK_SHIFT 31).
     shift = 31;
   }
   g.BrickShift = shift;
@@ -300,7 +300,7 @@ bool PackForGPU(const FaceLinkedTracer& tracer, bool allPolygons, GPUStructure& 
   // Faces of one size need no offsets (FaceSize n: face f starts at n f).
   const std::uint32_t size0 = nf ? out.VertexOffsets[1] : 0u;
   bool uniform = size0 > 0;
-  for (std::size_t f = 0; uniform && f < nf; ++f)
+  for (std::size_t f = 0; uniform && f <= nf; ++f) // the end too: the last face counts
   {
     uniform = out.VertexOffsets[f] == size0 * static_cast<std::uint32_t>(f);
   }

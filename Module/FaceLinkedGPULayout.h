@@ -51,9 +51,10 @@
 //                  face). Cost: a fetch from a small table per vertex, and
 //                  4 bytes per brick.
 //   uBrickBases    R32UI     per brick, its lowest point id
-//   uPoints        RGBA32F   (x, y, z, point scalar or 0): the points the
-//                  faces name, in the order they first name them (PointIds
-//                  maps them back to the input's ids)
+//   uPoints        RGBA32F   (x, y, z, point scalar or 0): only the points
+//                  the faces name, in the input's order, or where that has
+//                  too little locality for 16-bit ids, in the order the faces
+//                  first name them (PointIds maps them back to the input)
 // Per face, only for cell scalars (8 bytes):
 //   uFaceCellValues RG32F    (front cell's value, back cell's value)
 // Boundary BVH, per node (32 bytes) and per boundary face (4 bytes):

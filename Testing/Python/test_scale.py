@@ -87,4 +87,8 @@ def test_build_peak_memory_stays_within_grid_plus_twice_the_structure():
     structure = row["faces"] * (row["cpu_bytes_per_face"] + 16)
     assert row["build_extra_gb"] * 1e9 <= 2 * structure, row
     assert row["incomplete"] == 0
-    assert row["gpu_bytes_per_face"] == pytest.approx(54, abs=2)
+    # The GPU layout for hexahedra with point data (FaceLinkedGPULayout.h):
+    # 24 bytes of plane and links, 8 of 16-bit ids, no offsets, a third of a
+    # point (16 bytes) and the BVH: 37.9 measured, at most 40 asked for.
+    assert row["vertex_id_bits"] == 16 and row["implicit_offsets"] == "yes", row
+    assert 37.0 <= row["gpu_bytes_per_face"] <= 40.0, row
