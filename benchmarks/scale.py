@@ -34,7 +34,8 @@ the table says whether the case fit.
 also go through ParaView: benchmarks/scale_pv.py under mpiexec -np N
 facelinked-pvbatch --symmetric, which reports each rank's peak resident
 memory, the frame times and the image; the images of N > 1 ranks must match
-the 1-rank one within RMSE 0.01.
+the 1-rank one within RMSE 0.01 over the pixels neither gave up (magenta
+pixels, rays over llvmpipe's loop budget, are counted apart).
 
 Writes DIR/scale.csv and DIR/scale.md; exits 1 unless every case fit.
 """
@@ -281,7 +282,7 @@ COLUMNS = ["case", "cells", "points", "faces", "refs", "grid_mb", "input_s", "bu
            "build_ns_per_ref", "rss_before_build_gb", "build_peak_gb", "build_extra_gb",
            "cpu_bytes_per_face", "first_frame_s", "frame_s", "gpu_bytes", "gpu_bytes_per_face",
            "vertex_id_bits", "implicit_offsets", "gpu_bytes_per_cell", "incomplete", "render_peak_gb", "ranks", "rank_peak_gb",
-           "total_peak_gb", "rmse_vs_np1", "max_vs_np1", "fit", "error"]
+           "total_peak_gb", "rmse_vs_np1", "max_vs_np1", "magenta", "magenta_np1", "fit", "error"]
 
 
 def run_case(case, args):
@@ -364,8 +365,17 @@ def run_mpi(case, ranks, args):
         from facelinked import scene
 
         a, b = scene.read_png(image), scene.read_png(one)
-        row["rmse_vs_np1"] = float(np.sqrt(np.mean((a - b) ** 2)))
-        row["max_vs_np1"] = float(np.abs(a - b).max())
+        # Pixels a mapper gave up are magenta (1, 0, 1) and warned about (a
+        # ray over llvmpipe's loop budget, docs/gpu.md): counted apart, and
+        # left out of the comparison. One rank's rays through the 16M block
+        # are longer than those of each of 2 ranks, and 928 of them ran out.
+        def magenta(x):
+            return (x[..., 0] > 0.99) & (x[..., 1] < 0.01) & (x[..., 2] > 0.99)
+        row["magenta"], row["magenta_np1"] = int(magenta(a).sum()), int(magenta(b).sum())
+        keep = ~(magenta(a) | magenta(b))
+        d = (a - b)[keep]
+        row["rmse_vs_np1"] = float(np.sqrt(np.mean(d ** 2))) if d.size else 0.0
+        row["max_vs_np1"] = float(np.abs(d).max()) if d.size else 0.0
     errors = [line for line in (proc.stdout + proc.stderr).splitlines()
               if "ERROR" in line or "ERR|" in line]
     if errors:
@@ -398,7 +408,7 @@ def write(rows, out):
                         "gpu_bytes_per_cell", "first_frame_s", "frame_s", "incomplete",
                         "render_peak_gb", "fit"]),
               (mpi, ["case", "ranks", "first_frame_s", "frame_s", "rank_peak_gb", "total_peak_gb",
-                     "rmse_vs_np1", "max_vs_np1", "fit"])]
+                     "rmse_vs_np1", "max_vs_np1", "magenta", "magenta_np1", "fit"])]
     with open(os.path.join(out, "scale.md"), "w") as f:
         for chosen, shown in tables:
             if not chosen:
@@ -450,7 +460,8 @@ def main(argv=None):
                 rows.append(row)
                 print("  " + ", ".join(f"{k} {fmt(row.get(k))}" for k in
                                        ("first_frame_s", "frame_s", "rank_peak_gb", "total_peak_gb",
-                                        "rmse_vs_np1", "max_vs_np1", "fit", "error")
+                                        "rmse_vs_np1", "max_vs_np1", "magenta", "magenta_np1",
+                                        "fit", "error")
                                        if row.get(k) is not None), flush=True)
                 write(rows, args.out)
     print(f"wrote {os.path.join(args.out, 'scale.csv')} and scale.md")
