@@ -24,7 +24,7 @@ std::size_t GPUStructure::Bytes() const
 
 std::string GPUStructure::ShaderDefines() const
 {
-  return "#define FL_FACE_SIZE " + std::to_string(VertexOffsets.empty() ? FaceSize : 0u) +
+  return "#define FL_FACE_SIZE " + std::to_string(FaceSize) +
     "\n#define FL_BRICK_SHIFT " + std::to_string(BrickShift) + "\n";
 }
 
@@ -109,36 +109,41 @@ GPUFaceLinks PackLinks(const FaceLinkedStructure& s, std::size_t f)
 // two of references, from 2^8 up, in which every brick's ids lie within
 // BrickSpan of its lowest. Spans only grow with the brick, so the levels
 // are tried upwards from per-2^8 minima and maxima until one fails.
+// Per brick of 2^8 references, the lowest and highest id.
+void SmallBrickRanges(const std::vector<std::uint32_t>& ids, std::vector<std::uint32_t>& lo,
+  std::vector<std::uint32_t>& hi)
+{
+  lo.assign((ids.size() + 255) >> 8, 0xFFFFFFFFu);
+  hi.assign(lo.size(), 0u);
+  for (std::size_t k = 0; k < ids.size(); ++k)
+  {
+    lo[k >> 8] = std::min(lo[k >> 8], ids[k]);
+    hi[k >> 8] = std::max(hi[k >> 8], ids[k]);
+  }
+}
+
+bool SpansFit(const std::vector<std::uint32_t>& lo, const std::vector<std::uint32_t>& hi)
+{
+  for (std::size_t i = 0; i < lo.size(); ++i)
+  {
+    if (hi[i] - lo[i] >= BrickSpan)
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
 void NarrowIds(GPUStructure& g)
 {
-  constexpr std::uint32_t first = 8;
   const std::size_t n = g.VertexIds32.size();
-  if (n == 0)
+  std::vector<std::uint32_t> lo, hi;
+  SmallBrickRanges(g.VertexIds32, lo, hi);
+  if (n == 0 || !SpansFit(lo, hi))
   {
-    return;
+    return; // nothing to narrow, or no locality: 32-bit ids
   }
-  std::vector<std::uint32_t> lo((n + 255) >> first, 0xFFFFFFFFu), hi(lo.size(), 0u);
-  for (std::size_t k = 0; k < n; ++k)
-  {
-    lo[k >> first] = std::min(lo[k >> first], g.VertexIds32[k]);
-    hi[k >> first] = std::max(hi[k >> first], g.VertexIds32[k]);
-  }
-  auto fits = [](const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b)
-  {
-    for (std::size_t i = 0; i < a.size(); ++i)
-    {
-      if (b[i] - a[i] >= BrickSpan)
-      {
-        return false;
-      }
-    }
-    return true;
-  };
-  if (!fits(lo, hi))
-  {
-    return; // no locality: 32-bit ids
-  }
-  std::uint32_t shift = first;
+  std::uint32_t shift = 8;
   while (shift < 31 && lo.size() > 1)
   {
     std::vector<std::uint32_t> lo2((lo.size() + 1) / 2), hi2(lo2.size());
@@ -148,7 +153,7 @@ void NarrowIds(GPUStructure& g)
       lo2[i] = std::min(lo[2 * i], lo[j]);
       hi2[i] = std::max(hi[2 * i], hi[j]);
     }
-    if (!fits(lo2, hi2))
+    if (!SpansFit(lo2, hi2))
     {
       break;
     }
@@ -156,36 +161,21 @@ void NarrowIds(GPUStructure& g)
     hi.swap(hi2);
     ++shift;
   }
-  if (lo.size() == 1)
+  if (lo.size() == 1 && hi[0] < BrickSpan)
   {
-    // One brick: every reference index is below 2^31, and its base is 0
-    // (NumberPoints numbers the GPU's points from 0, all in this brick),
-    // so the shader needs no table (FL_BRICK_SHIFT 31).
+    // One brick whose ids fit 16 bits as they are (NumberPoints numbers
+    // the GPU's points from 0): no base and no table (FL_BRICK_SHIFT 31).
     shift = 31;
+    lo.clear();
   }
   g.BrickShift = shift;
   g.BrickBases = std::move(lo);
   g.VertexIds16.resize(n);
   for (std::size_t k = 0; k < n; ++k)
   {
-    g.VertexIds16[k] = static_cast<std::uint16_t>(g.VertexIds32[k] - g.BrickBases[k >> shift]);
+    g.VertexIds16[k] = static_cast<std::uint16_t>(g.VertexIds32[k] - g.BrickBase(k));
   }
   std::vector<std::uint32_t>().swap(g.VertexIds32);
-}
-
-// True when every brick of 2^8 references spans fewer than BrickSpan ids
-// (the smallest bricks NarrowIds tries).
-bool SmallBricksFit(const std::vector<std::uint32_t>& ids)
-{
-  for (std::size_t b = 0; b < ids.size(); b += 256)
-  {
-    const auto [lo, hi] = std::minmax_element(ids.begin() + b, ids.begin() + std::min(b + 256, ids.size()));
-    if (*hi - *lo >= BrickSpan)
-    {
-      return false;
-    }
-  }
-  return true;
 }
 
 // Renumbers the input point ids in g.VertexIds32 to the GPU's points, and
@@ -222,7 +212,9 @@ void NumberPoints(const FaceLinkedTracer& tracer, GPUStructure& g)
   {
     ids[k] = index[g.VertexIds32[k]];
   }
-  if (!SmallBricksFit(ids))
+  std::vector<std::uint32_t> lo, hi;
+  SmallBrickRanges(ids, lo, hi);
+  if (!SpansFit(lo, hi))
   {
     std::fill(index.begin(), index.end(), unset);
     next = 0;

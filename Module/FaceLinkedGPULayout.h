@@ -127,7 +127,8 @@ struct GPUStructure
 {
   std::vector<GPUFacePlane> Planes; ///< F
   std::vector<GPUFaceLinks> Links;  ///< F
-  /// F + 1, or empty where every face has FaceSize vertices.
+  /// F + 1, or empty where every face has FaceSize vertices (FaceSize is
+  /// 0 when they differ).
   std::vector<std::uint32_t> VertexOffsets;
   std::uint32_t FaceSize = 0;
   /// One of the two, padded to a multiple of 4: brick-local 16-bit ids
@@ -167,9 +168,11 @@ struct GPUStructure
     return VertexOffsets.empty() ? FaceSize * static_cast<std::uint32_t>(f) : VertexOffsets[f];
   }
   std::uint32_t VertexEnd(std::size_t f) const { return VertexBegin(f + 1); }
+  /// The base of reference k's brick: 0 for one brick (shift 31, no table).
+  std::uint32_t BrickBase(std::size_t k) const { return BrickShift < 31 ? BrickBases[k >> BrickShift] : 0u; }
   std::uint32_t VertexPointId(std::size_t k) const
   {
-    return BrickShift ? BrickBases[k >> BrickShift] + VertexIds16[k] : VertexIds32[k];
+    return BrickShift ? BrickBase(k) + VertexIds16[k] : VertexIds32[k];
   }
 };
 

@@ -209,11 +209,10 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   std::vector<std::int64_t> FrontCell, BackCell;
   facelinked::GPUStructure Packed;
   GPUBuffer Planes, Links, VertexOffsets, VertexIds, BrickBases, BVHNodes, BVHFaces;
-  // The layout's variant (FaceLinkedGPULayout.h): the shader's #defines,
-  // and which of the optional buffers it reads.
-  std::string LayoutDefines;
-  bool OffsetsStored = false, BrickTable = false;
+  // The layout's variant (FaceLinkedGPULayout.h) and the fragment shader
+  // composed for it, once per upload rather than per frame.
   int FaceSize = 0, BrickShift = 0;
+  std::string FragmentSource;
   // Scalars, rebuilt when the array or the geometry changes. They go to the
   // GPU normalised in double, u = (s - ScalarShift) * ScalarScale over the
   // array's finite range, so that float32 keeps their precision however
@@ -489,9 +488,7 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
     return false;
   }
   this->PackedForPoints = pointScalars;
-  this->LayoutDefines = this->Packed.ShaderDefines();
-  this->OffsetsStored = !this->Packed.VertexOffsets.empty();
-  this->BrickTable = this->Packed.BrickShift > 0 && this->Packed.BrickShift < 31;
+  this->FragmentSource = FragmentShader(this->Packed.ShaderDefines());
   this->FaceSize = static_cast<int>(this->Packed.FaceSize);
   this->BrickShift = static_cast<int>(this->Packed.BrickShift);
   const int limit = self->MaximumTextureBufferTexels;
@@ -805,8 +802,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   const Viewport& vp, facelinked::InterpolationMode mode, bool preIntegrated, std::string& error)
 {
   const double unitDistance = vol->GetProperty()->GetScalarOpacityUnitDistance(0);
-  const std::string fs = FragmentShader(this->LayoutDefines);
-  vtkShaderProgram* program = ReadyQuadProgram(rw, fs.c_str(), this->VAO,
+  vtkShaderProgram* program = ReadyQuadProgram(rw, this->FragmentSource.c_str(), this->VAO,
     this->PreparedProgram, "the face-linked ray-casting shader", error);
   if (!program)
   {
@@ -919,8 +915,8 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   const Binding bindings[] = { { "uFacePlanes", this->Planes.Texture },
     { "uFaceLinks", this->Links.Texture }, { "uVertexIds", this->VertexIds.Texture },
     // The layout's optional buffers, only where its variant declares them.
-    { "uVertexOffsets", this->OffsetsStored ? this->VertexOffsets.Texture.GetPointer() : nullptr },
-    { "uBrickBases", this->BrickTable ? this->BrickBases.Texture.GetPointer() : nullptr },
+    { "uVertexOffsets", this->FaceSize == 0 ? this->VertexOffsets.Texture.GetPointer() : nullptr },
+    { "uBrickBases", this->BrickShift > 0 && this->BrickShift < 31 ? this->BrickBases.Texture.GetPointer() : nullptr },
     { "uPoints", this->PointBuffer.Texture }, { "uFaceCellValues", this->CellValues.Texture },
     { "uBVHNodes", this->BVHNodes.Texture }, { "uBVHFaces", this->BVHFaces.Texture },
     { "uTransferFunction", this->TransferTexture }, { "uOpaqueDepth", this->DepthTexture },

@@ -48,7 +48,8 @@ def per_cell(out):
     """Faces, fanned faces and fanned faces' vertices per cell."""
     fd = out.GetFieldData()
     cells = vtk_to_numpy(fd.GetAbstractArray("FaceLinked.Cells"))
-    fanned = (vtk_to_numpy(fd.GetAbstractArray("FaceLinked.Flags")) & 32) != 0
+    FANNED = 1 << 5  # FlagBits::Fanned (Module/FaceLinkedStructure.h)
+    fanned = (vtk_to_numpy(fd.GetAbstractArray("FaceLinked.Flags")) & FANNED) != 0
     offsets = vtk_to_numpy(fd.GetAbstractArray("FaceLinked.VertexOffsets"))
     sizes = np.diff(offsets)
     n = int(cells.max()) + 1
@@ -113,14 +114,17 @@ def main(argv=None):
         diag = scene.diagonal(out)
         prop = scene.default_property(lo, hi, diag / 20.0)
         ren = scene.default_renderer(out)
+        # The layout's id width, from a small render whose window stays
+        # open (a released mapper reports 0).
+        _, probe, probe_win = scene.gpu_image(out, ren, prop, 16, 16, point_array, "point")
+        id_bytes = 2 if probe.GetVertexIdBits() == 16 else 4
+        probe_win.Finalize()
         times = {}
         for label, p in (("frame", prop), ("setup", bench.opaque_property(prop, lo, hi, diag))):
             mapper = facelinked.vtkFaceLinkedVolumeMapper()
             mapper.SetScalarMode(scene.SCALAR_MODES["point"])
             mapper.SelectScalarArray(point_array)
-            med, _, _, _, stats = bench.time_mapper(mapper, out, p, ren, args.size, args.frames, 1e9)
-            times[label] = med
-            id_bytes = 2 if mapper.GetVertexIdBits() == 16 else 4
+            times[label] = bench.time_mapper(mapper, out, p, ren, args.size, args.frames, 1e9)[0]
         w = walk_counts(out, ren, args.rays)
         rays = w["hit_share"] * args.size * args.size
         per_visit = 24 + w["fan_vertices"] / w["visits"] * (id_bytes + 16)

@@ -31,16 +31,37 @@ struct HexBlock
           Points.push_back(oy + h * j);
           Points.push_back(oz + h * k);
         }
+    BuildCells({});
+  }
+  /// Renumbers the points: lattice point i becomes point perm[i] (its
+  /// coordinates move with it), and the cells are built again.
+  void RenumberPoints(const std::vector<std::int64_t>& perm)
+  {
+    std::vector<double> moved(Points.size());
+    for (std::size_t i = 0; i < perm.size(); ++i)
+    {
+      for (int c = 0; c < 3; ++c)
+      {
+        moved[3 * static_cast<std::size_t>(perm[i]) + c] = Points[3 * i + c];
+      }
+    }
+    Points.swap(moved);
+    BuildCells(perm);
+  }
+  void BuildCells(const std::vector<std::int64_t>& perm)
+  {
     Cells.Clear();
     Cells.Points = Points.data();
     Cells.NumberOfPoints = static_cast<std::int64_t>(Points.size() / 3);
-    for (int k = 0; k < nz; ++k)
-      for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i)
+    auto id = [&](int i, int j, int k)
+    { return perm.empty() ? Id(i, j, k) : perm[static_cast<std::size_t>(Id(i, j, k))]; };
+    for (int k = 0; k < NZ; ++k)
+      for (int j = 0; j < NY; ++j)
+        for (int i = 0; i < NX; ++i)
         {
-          const std::int64_t p[8] = { Id(i, j, k), Id(i + 1, j, k), Id(i + 1, j + 1, k),
-            Id(i, j + 1, k), Id(i, j, k + 1), Id(i + 1, j, k + 1), Id(i + 1, j + 1, k + 1),
-            Id(i, j + 1, k + 1) };
+          const std::int64_t p[8] = { id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k),
+            id(i, j + 1, k), id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1),
+            id(i, j + 1, k + 1) };
           const int faces[6][4] = { { 0, 3, 2, 1 }, { 4, 5, 6, 7 }, { 0, 1, 5, 4 },
             { 2, 3, 7, 6 }, { 0, 4, 7, 3 }, { 1, 2, 6, 5 } };
           Cells.BeginCell(CellId(i, j, k));

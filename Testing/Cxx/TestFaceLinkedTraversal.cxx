@@ -419,45 +419,16 @@ int RunCompactLayout()
 int RunPointNumbering()
 {
   const int n = 44;
-  HexBlock block(n, n, n);
+  HexBlock block(n, n, n), scrambled(n, n, n);
   const std::int64_t np = block.Cells.NumberOfPoints;
   std::vector<std::int64_t> perm(static_cast<std::size_t>(np));
   std::iota(perm.begin(), perm.end(), 0);
   std::mt19937 rng(11);
   std::shuffle(perm.begin(), perm.end(), rng);
-  std::vector<double> scrambledPoints(block.Points.size());
-  for (std::int64_t i = 0; i < np; ++i)
-  {
-    for (int c = 0; c < 3; ++c)
-    {
-      scrambledPoints[3 * perm[i] + c] = block.Points[3 * i + c];
-    }
-  }
-  CellFaces scrambled;
-  scrambled.Clear();
-  scrambled.Points = scrambledPoints.data();
-  scrambled.NumberOfPoints = np;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-      {
-        auto id = [&](int a, int b, int c) { return perm[static_cast<std::size_t>(block.Id(a, b, c))]; };
-        const std::int64_t p[8] = { id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k),
-          id(i, j + 1, k), id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1),
-          id(i, j + 1, k + 1) };
-        const int faces[6][4] = { { 0, 3, 2, 1 }, { 4, 5, 6, 7 }, { 0, 1, 5, 4 },
-          { 2, 3, 7, 6 }, { 0, 4, 7, 3 }, { 1, 2, 6, 5 } };
-        scrambled.BeginCell(block.CellId(i, j, k));
-        for (const auto& f : faces)
-        {
-          const std::int64_t q[4] = { p[f[0]], p[f[1]], p[f[2]], p[f[3]] };
-          scrambled.AddFace(q, 4);
-        }
-        scrambled.EndCell();
-      }
+  scrambled.RenumberPoints(perm);
   for (const bool scramble : { false, true })
   {
-    const CellFaces& cells = scramble ? scrambled : block.Cells;
+    const CellFaces& cells = scramble ? scrambled.Cells : block.Cells;
     FaceLinkedStructure s;
     CHECK(BuildFaceLinkedStructure(cells, s).Ok);
     FaceLinkedTracer tracer(s, cells.Points, np);
