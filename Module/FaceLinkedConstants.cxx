@@ -53,6 +53,21 @@ std::string ShaderDefines()
   u("LINK_CELL_NON_CONVEX", LinkCellNonConvex);
   u("LINK_FANNED", LinkFanned);
   u("LINK_WINDING_ALONG_NORMAL", LinkWindingAlongNormal);
+  // The ray state between passes (FaceLinkedGPULayout.h).
+  i("RAY_STATE_LAYERS", RayStateLayers);
+  u("RAY_BETWEEN_RUNS", RayBetweenRuns);
+  u("RAY_IN_WALK", RayInWalk);
+  u("RAY_DONE", RayDone);
+  u("RAY_GIVEN_UP", RayGivenUp);
+  u("RAY_OVER_BUDGET", RayOverBudget);
+  u("RAY_STAGE_MASK", RayStageMask);
+  u("RAY_ENTRY_SIDE_IS_FRONT", RayEntrySideIsFront);
+  u("RAY_BACK_SIDE_IS_FRONT", RayBackSideIsFront);
+  u("RAY_HAVE_ENTRY_SCALAR", RayHaveEntryScalar);
+  i("RAY_STALL_SHIFT", RayStallShift);
+  u("RAY_STALL_MASK", RayStallMask);
+  i("RAY_MAX_STALLS", RayMaxStalls);
+  u("RAY_ENTERED_BY_HINT", RayEnteredByHint);
   return s.str();
 }
 

@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <unordered_map>
 
@@ -39,6 +40,38 @@ std::uint32_t GPUStructure::Flags(std::size_t f) const
   flags |= (l.Front & LinkFanned) ? std::uint32_t(Fanned) : 0u;
   flags |= (l.Back & LinkWindingAlongNormal) ? std::uint32_t(WindingAlongNormal) : 0u;
   return flags;
+}
+
+void BoundaryTriangles(const GPUStructure& g, std::vector<float>& xyz, std::vector<std::uint32_t>& faces)
+{
+  xyz.clear();
+  faces.clear();
+  auto point = [&g](std::uint32_t k)
+  {
+    const GPUPoint& p = g.Points[g.VertexPointId(k)];
+    return std::array<float, 3>{ p.X, p.Y, p.Z };
+  };
+  for (std::size_t f = 0; f < g.Links.size(); ++f)
+  {
+    const std::uint32_t b = g.VertexBegin(f), e = g.VertexEnd(f);
+    if (!g.IsBoundary(f) || e < b + 3u)
+    {
+      continue;
+    }
+    const bool fanned = (g.Links[f].Front & LinkFanned) != 0;
+    const GPUFacePlane& c = g.Planes[f]; // a fanned face's record holds its centre
+    const std::array<float, 3> centre{ c.Nx, c.Ny, c.Nz };
+    // A fan: (centre, k, k + 1) for every edge; a planar face: (first, k, k + 1).
+    for (std::uint32_t k = fanned ? b : b + 1u; k < (fanned ? e : e - 1u); ++k)
+    {
+      const std::uint32_t k1 = k + 1u < e ? k + 1u : b;
+      for (const std::array<float, 3>& q : { fanned ? centre : point(b), point(k), point(k1) })
+      {
+        xyz.insert(xyz.end(), q.begin(), q.end());
+      }
+      faces.push_back(static_cast<std::uint32_t>(f));
+    }
+  }
 }
 
 namespace

@@ -116,6 +116,39 @@ struct GPUBVHNode
   float HiX, HiY, HiZ, Count;
 };
 
+/// The ray state the mapper keeps between its resumable passes: per pixel,
+/// RayStateLayers RGBA32UI texels, the layers of one 3D texture (floats as
+/// their bits). vtkFaceLinkedVolumeMapperFS.glsl's StoreRayState writes
+/// them:
+///   layer 0  accumulated premultiplied RGBA
+///   layer 1  stage word, tEnd, lastEntry, prevT
+///   layer 2  reentryT, and within a walk: t, tLow, the run's entry t
+///   layer 3  prevFace, reentryFace, and within a walk: entry face, back face
+///   layer 4  crossings, run, back t, entry scalar
+/// The stage word: a RayStage in its low 4 bits, the flags below above them.
+inline constexpr int RayStateLayers = 5;
+enum RayStage : std::uint32_t
+{
+  RayBetweenRuns = 1, ///< suspended before the next entry is looked for
+  RayInWalk = 2,      ///< suspended between two cells of a walk
+  RayDone = 3,        ///< layer 0 is the ray's colour
+  RayGivenUp = 4,     ///< the walk could not complete it (drawn magenta)
+  RayOverBudget = 5,  ///< no pass could complete it within the loop budget
+};
+inline constexpr std::uint32_t RayStageMask = 15u;
+inline constexpr std::uint32_t RayEntrySideIsFront = 1u << 4;
+inline constexpr std::uint32_t RayBackSideIsFront = 1u << 5;
+inline constexpr std::uint32_t RayHaveEntryScalar = 1u << 6;
+/// Bits 8-11: passes in a row in which the ray reached no checkpoint. The
+/// driver's loop count is shared by a group of pixels, so a ray whose group
+/// spent it elsewhere may get further once its neighbours are done; after
+/// RayMaxStalls such passes it is given up (RayOverBudget).
+inline constexpr int RayStallShift = 8;
+inline constexpr std::uint32_t RayStallMask = 15u << RayStallShift;
+inline constexpr int RayMaxStalls = 3;
+/// The ray's first entry came from the rasterized entries (counted).
+inline constexpr std::uint32_t RayEnteredByHint = 1u << 12;
+
 static_assert(sizeof(GPUFacePlane) == 16, "one RGBA32F texel");
 static_assert(sizeof(GPUFaceLinks) == 8, "one RG32UI texel");
 static_assert(offsetof(GPUFaceLinks, Back) == 4, "y channel");
@@ -175,6 +208,13 @@ struct GPUStructure
     return BrickShift ? BrickBase(k) + VertexIds16[k] : VertexIds32[k];
   }
 };
+
+/// The boundary faces as triangles, for the mapper's rasterized entries:
+/// a fanned face's fan (its centre, each edge), a planar face's fan from its
+/// first vertex, the triangles the shader's watertight entry test takes
+/// (vtkFaceLinkedPolygonFS.glsl: CrossFan, CrossPlanarFace). Three xyz
+/// points per triangle, in the records' frame, and each triangle's face.
+void BoundaryTriangles(const GPUStructure& g, std::vector<float>& xyz, std::vector<std::uint32_t>& faces);
 
 class FaceLinkedTracer;
 

@@ -249,12 +249,45 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   // Drawing.
   vtkNew<vtkOpenGLVertexArrayObject> VAO;
   vtkShaderProgram* PreparedProgram = nullptr;
-  // Subsampled images (ImageSampleDistance): the rays go into a float
-  // image of our own (no 8-bit rounding before the composite), which a
-  // second full-viewport quad draws over the viewport.
-  vtkNew<vtkTextureObject> ImageTexture;
-  vtkNew<vtkOpenGLFramebufferObject> ImageFBO;
+  // The rays' image, one ray per pixel at ImageSampleDistance: the state of
+  // every ray (FaceLinkedGPULayout.h, RayStateLayers), in two sets that the
+  // passes read and write in turn, each a 3D integer texture with its layers
+  // as the colour attachments of a framebuffer. A frame's first pass reads
+  // NoRayState instead (a sampler needs a texture of its type). A second
+  // full-viewport quad draws the colour layer over the viewport.
+  struct RayStateSet
+  {
+    vtkNew<vtkTextureObject> Texture;
+    vtkNew<vtkOpenGLFramebufferObject> FBO;
+    int Size[2] = { 0, 0 };
+  };
+  RayStateSet RayStates[2];
+  vtkNew<vtkTextureObject> NoRayState;
+  // Rasterized entries (RasterizedEntries): the boundary faces' triangles
+  // (FaceLinkedGPULayout.h: BoundaryTriangles) and each one's face, drawn
+  // twice before the first pass into EntryHints, a one-layer texture of
+  // the ray state's type (the first pass reads it through the state's
+  // sampler, which it has no state for yet): x the nearest triangle's
+  // face + 1 (depth test LESS), y the farthest's (GREATER).
+  vtkNew<vtkOpenGLBufferObject> HintVertices;
+  GPUBuffer HintFaces;
+  std::size_t HintTriangles = 0, HintBytes = 0;
+  vtkNew<vtkTextureObject> EntryHints;
+  vtkNew<vtkTextureObject> EntryHintsDepth;
+  vtkNew<vtkOpenGLFramebufferObject> EntryHintsFBO;
+  int EntryHintsSize[2] = { 0, 0 };
+  vtkNew<vtkOpenGLVertexArrayObject> HintVAO;
+  vtkShaderProgram* HintProgram = nullptr;
+  int LastRayState = 0; ///< the set the last pass wrote
   int ImageSize[2] = { 0, 0 };
+  std::vector<std::uint32_t> StageWords; ///< read back after each pass
+  /// Loop iterations after which a ray stops at its next checkpoint.
+  static int PassBudget(const vtkFaceLinkedVolumeMapper* self, bool llvmpipe)
+  {
+    return self->LoopIterationsPerPass > 0 ? self->LoopIterationsPerPass
+      : llvmpipe                            ? 24000
+                                            : VTK_INT_MAX;
+  }
   vtkNew<vtkOpenGLVertexArrayObject> CompositeVAO;
   vtkShaderProgram* CompositeProgram = nullptr;
   // The last render time of each (renderer, volume), for
@@ -306,6 +339,14 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     int DrawFramebuffer = 0;
     bool HasDepth = false;
   };
+  /// The volume's model coordinates to the viewport's clip coordinates.
+  static void ModelToClip(vtkRenderer* ren, vtkVolume* vol, const Viewport& vp, vtkMatrix4x4* out)
+  {
+    const double aspect = static_cast<double>(vp.Width) / vp.Height;
+    vtkNew<vtkMatrix4x4> worldToClip;
+    worldToClip->DeepCopy(ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0));
+    vtkMatrix4x4::Multiply4x4(worldToClip, vol->GetMatrix(), out);
+  }
 
   // The stages of a render, in order (vtkOpenGLGPUVolumeRayCastMapper's
   // GPURender has the same shape). Each returns false with `error` set.
@@ -321,19 +362,41 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkShaderProgram* PrepareRayPass(vtkFaceLinkedVolumeMapper* self, vtkOpenGLRenderWindow* rw,
     vtkRenderer* ren, vtkVolume* vol, const Viewport& vp, facelinked::InterpolationMode mode,
     bool preIntegrated, std::string& error);
-  void ReadColor(vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels);
-  void RayPass(vtkOpenGLRenderWindow* rw, vtkShaderProgram* program);
-  // Subsampled: the pass into the image, its rays read back, the composite.
-  bool RayPassToImage(vtkOpenGLRenderWindow* rw, const int size[2], std::string& error);
-  void ReadImage(vtkOpenGLRenderWindow* rw, std::vector<float>& pixels);
+  // The ray passes into the image, as many as its rays need (at most
+  // `maxPasses`); `readBack`: read the rays' stages after each pass, which
+  // counts them (and is needed wherever a ray may stop before its end).
+  struct PassCounts
+  {
+    int Passes = 0;
+    vtkIdType GivenUp = 0, OverBudget = 0, EnteredByHint = 0;
+  };
+  bool UploadBoundaryTriangles(vtkOpenGLRenderWindow* rw, std::string& error, int limit)
+  {
+    std::vector<float> xyz;
+    std::vector<std::uint32_t> faces;
+    facelinked::BoundaryTriangles(this->Packed, xyz, faces);
+    this->HintTriangles = faces.size();
+    this->HintVAO->ReleaseGraphicsResources();
+    this->HintProgram = nullptr; // its VAO is set up again for the new buffer
+    if (!this->HintVertices->Upload(xyz, vtkOpenGLBufferObject::ArrayBuffer))
+    {
+      error = "cannot upload the boundary triangles";
+      return false;
+    }
+    this->HintBytes = xyz.size() * sizeof(float) + faces.size() * sizeof(std::uint32_t);
+    return this->HintFaces.Upload(
+      rw, faces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "boundary triangle faces", limit);
+  }
+  bool AllocateRayStates(vtkOpenGLRenderWindow* rw, int set, const int size[2], std::string& error);
+  // The entry pass: the boundary triangles into EntryHints, seen through
+  // localToClip (the local frame to clip coordinates, transposed).
+  bool DrawEntryHints(vtkOpenGLRenderWindow* rw, vtkMatrix4x4* localToClip, const int size[2],
+    std::string& error);
+  bool RayPasses(vtkOpenGLRenderWindow* rw, vtkShaderProgram* program, const int size[2],
+    int maxPasses, bool readBack, vtkTextureObject* hints, PassCounts& counts, std::string& error);
   bool CompositeImage(vtkOpenGLRenderWindow* rw, std::string& error);
   // AutoAdjustSampleDistances: the distance for this render.
   float AdjustImageSampleDistance(vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol) const;
-  // Magenta rays in the viewport read before and after the pass, or in the
-  // subsampled image.
-  static void CountGivenUpRays(const std::vector<unsigned char>& before,
-    const std::vector<unsigned char>& after, const std::vector<float>& image, vtkIdType& incomplete,
-    vtkIdType& overBudget);
   std::vector<vtkTextureObject*> BoundTextures;
   void ReleaseBoundTextures()
   {
@@ -356,6 +419,11 @@ double vtkFaceLinkedVolumeMapper::GetBytesPerFace() const
 {
   const std::size_t nf = this->Internals->NumberOfFaces;
   return nf ? static_cast<double>(this->Internals->GridBytes) / static_cast<double>(nf) : 0.0;
+}
+
+vtkIdType vtkFaceLinkedVolumeMapper::GetRasterizedEntryBytes() const
+{
+  return static_cast<vtkIdType>(this->Internals->HintBytes);
 }
 
 int vtkFaceLinkedVolumeMapper::GetVertexIdBits() const
@@ -445,8 +513,22 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   in.DepthFBO->ReleaseGraphicsResources(w);
   in.VAO->ReleaseGraphicsResources();
   in.PreparedProgram = nullptr;
-  in.ImageTexture->ReleaseGraphicsResources(w);
-  in.ImageFBO->ReleaseGraphicsResources(w);
+  for (vtkInternals::RayStateSet& set : in.RayStates)
+  {
+    set.Texture->ReleaseGraphicsResources(w);
+    set.FBO->ReleaseGraphicsResources(w);
+    set.Size[0] = set.Size[1] = 0;
+  }
+  in.NoRayState->ReleaseGraphicsResources(w);
+  in.HintVertices->ReleaseGraphicsResources();
+  in.HintFaces.Release(w);
+  in.HintTriangles = in.HintBytes = 0;
+  in.EntryHints->ReleaseGraphicsResources(w);
+  in.EntryHintsDepth->ReleaseGraphicsResources(w);
+  in.EntryHintsFBO->ReleaseGraphicsResources(w);
+  in.EntryHintsSize[0] = in.EntryHintsSize[1] = 0;
+  in.HintVAO->ReleaseGraphicsResources();
+  in.HintProgram = nullptr;
   in.ImageSize[0] = in.ImageSize[1] = 0;
   in.CompositeVAO->ReleaseGraphicsResources();
   in.CompositeProgram = nullptr;
@@ -502,7 +584,8 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
         : this->VertexIds.Upload(rw, g.VertexIds32, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "vertex ids", limit)) &&
     this->BrickBases.Upload(rw, g.BrickBases, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "brick bases", limit) &&
     this->BVHNodes.Upload(rw, this->Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, error, "BVH nodes", limit) &&
-    this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit);
+    this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit) &&
+    this->UploadBoundaryTriangles(rw, error, limit);
   // The GPU holds them now; only the points stay (UploadScalars writes each
   // new scalar array into a copy of them), and of the structure what the
   // later stages read (see vtkInternals).
@@ -701,8 +784,8 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadTransferFunction(vtkFaceLink
   this->GridBytes = this->Planes.Bytes + this->Links.Bytes + this->VertexOffsets.Bytes +
     this->VertexIds.Bytes + this->BrickBases.Bytes +
     this->BVHNodes.Bytes + this->BVHFaces.Bytes + this->PointBuffer.Bytes + this->CellValues.Bytes;
-  self->GPUMemoryBytes = static_cast<vtkIdType>(this->GridBytes) + 16 * self->TransferFunctionSize +
-    static_cast<vtkIdType>(this->OpacityPrefix.Bytes);
+  self->GPUMemoryBytes = static_cast<vtkIdType>(this->GridBytes + this->HintBytes) +
+    16 * self->TransferFunctionSize + static_cast<vtkIdType>(this->OpacityPrefix.Bytes);
   self->NumberOfPreIntegrationNodes = preIntegrated ? static_cast<int>(this->Optical.X.size()) : 0;
   // What pre-integration holds, while it is allocated (it stays after a
   // switch to sampling, for a switch back).
@@ -813,10 +896,8 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   // (x, y), in double, in the local frame. (At a fixed NDC z the
   // unprojection of VTK's projections is affine in x and y.)
   vtkCamera* cam = ren->GetActiveCamera();
-  const double aspect = static_cast<double>(vp.Width) / vp.Height;
-  vtkNew<vtkMatrix4x4> worldToNdc, modelToNdc, ndcToModel;
-  worldToNdc->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0));
-  vtkMatrix4x4::Multiply4x4(worldToNdc, vol->GetMatrix(), modelToNdc);
+  vtkNew<vtkMatrix4x4> modelToNdc, ndcToModel;
+  ModelToClip(ren, vol, vp, modelToNdc);
   vtkMatrix4x4::Invert(modelToNdc, ndcToModel);
   auto toLocal = [&](double x, double y, double z, double p[3])
   {
@@ -976,13 +1057,18 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   program->SetUniformi("uMaxLoop", static_cast<int>(this->Packed.MaxFacesPerCell));
   program->SetUniformi("uPartsOverlap", this->PartsOverlap ? 1 : 0);
   // Mesa's llvmpipe ends a shader invocation's loops after 65535 iterations
-  // in all (see the shader): a ray gives up at 40000 of its own, and the
-  // shader's probe (uProbeLoops) catches a group of pixels whose paths
-  // differ so much that the group ran out first. Other drivers: no budget.
+  // in all (see the shader): a ray's loops give up at 40000 of its own, and
+  // the shader's probe (uProbeLoops) catches a group of pixels whose paths
+  // differ so much that the group ran out first; either way the ray goes
+  // on from its last checkpoint in the next pass. It stops at a checkpoint
+  // of its own accord past uPassBudget, 24000 there: what is left below
+  // 40000 serves the cell it is in. Other drivers: no budget, one pass
+  // unless LoopIterationsPerPass asks for shorter ones.
   const char* glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool llvmpipe = glRenderer && std::strstr(glRenderer, "llvmpipe");
   self->LoopBudget = llvmpipe ? 40000 : 0;
   program->SetUniformi("uLoopBudget", llvmpipe ? self->LoopBudget : VTK_INT_MAX);
+  program->SetUniformi("uPassBudget", this->PassBudget(self, llvmpipe));
   program->SetUniformi("uProbeLoops", 2);
   program->SetUniformi("uMaxCrossings",
     static_cast<int>(std::min<std::size_t>(2 * this->NumberOfFaces + 64,
@@ -995,110 +1081,305 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   return program;
 }
 
-void vtkFaceLinkedVolumeMapper::vtkInternals::RayPass(vtkOpenGLRenderWindow* rw, vtkShaderProgram*)
+namespace
 {
-  vtkOpenGLState* state = rw->GetState();
-  vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
-  vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
-  vtkOpenGLState::ScopedglDepthMask depthMask(state);
-  vtkOpenGLState::ScopedglBlendFuncSeparate blendFunc(state);
-  state->vtkglDisable(GL_DEPTH_TEST);
-  state->vtkglDepthMask(GL_FALSE);
-  state->vtkglEnable(GL_BLEND);
-  // Premultiplied colour composited over what is already drawn.
-  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  this->VAO->Bind();
-  vtkOpenGLRenderUtilities::DrawFullScreenQuad();
-  this->VAO->Release();
-  this->ReleaseBoundTextures();
+// A 3D RGBA32UI texture of `layers` layers, filtered Nearest (an integer
+// texture is incomplete with a linear filter, and reads as zero).
+bool AllocateIntegerLayers(vtkOpenGLRenderWindow* rw, vtkTextureObject* t, int width, int height, int layers)
+{
+  t->ReleaseGraphicsResources(rw);
+  t->SetContext(rw);
+  t->SetWrapS(vtkTextureObject::ClampToEdge);
+  t->SetWrapT(vtkTextureObject::ClampToEdge);
+  t->SetWrapR(vtkTextureObject::ClampToEdge);
+  t->SetMinificationFilter(vtkTextureObject::Nearest);
+  t->SetMagnificationFilter(vtkTextureObject::Nearest);
+  // VTK 9.2 derives normalised formats for integer types: name them.
+  t->SetInternalFormat(GL_RGBA32UI);
+  t->SetFormat(GL_RGBA_INTEGER);
+  t->SetDataType(GL_UNSIGNED_INT);
+  return t->Allocate3D(width, height, layers, 4, VTK_UNSIGNED_INT);
 }
+} // namespace
 
-bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPassToImage(
-  vtkOpenGLRenderWindow* rw, const int size[2], std::string& error)
+bool vtkFaceLinkedVolumeMapper::vtkInternals::AllocateRayStates(
+  vtkOpenGLRenderWindow* rw, int index, const int size[2], std::string& error)
 {
+  RayStateSet& set = this->RayStates[index];
+  if (set.Size[0] == size[0] && set.Size[1] == size[1])
+  {
+    return true;
+  }
+  if (!AllocateIntegerLayers(rw, set.Texture, size[0], size[1], facelinked::RayStateLayers))
+  {
+    error = "cannot allocate the ray state of a " + std::to_string(size[0]) + " x " +
+      std::to_string(size[1]) + " image (" +
+      std::to_string(16 * facelinked::RayStateLayers) + " bytes per ray; out of GPU memory?)";
+    return false;
+  }
   vtkOpenGLState* state = rw->GetState();
-  if (this->ImageSize[0] != size[0] || this->ImageSize[1] != size[1])
-  {
-    this->ImageTexture->ReleaseGraphicsResources(rw);
-    this->ImageTexture->SetContext(rw);
-    this->ImageTexture->SetWrapS(vtkTextureObject::ClampToEdge);
-    this->ImageTexture->SetWrapT(vtkTextureObject::ClampToEdge);
-    // Linear: the composite interpolates the premultiplied colours between
-    // the rays, as vtkUnstructuredGridVolumeRayCastMapper's textured image.
-    this->ImageTexture->SetMinificationFilter(vtkTextureObject::Linear);
-    this->ImageTexture->SetMagnificationFilter(vtkTextureObject::Linear);
-    if (!this->ImageTexture->Allocate2D(size[0], size[1], 4, VTK_FLOAT))
-    {
-      error = "cannot allocate the " + std::to_string(size[0]) + " x " + std::to_string(size[1]) +
-        " image of the subsampled pass (out of GPU memory?)";
-      return false;
-    }
-    this->ImageFBO->ReleaseGraphicsResources(rw);
-    this->ImageFBO->SetContext(rw);
-    state->PushDrawFramebufferBinding();
-    this->ImageFBO->Bind(GL_DRAW_FRAMEBUFFER);
-    this->ImageFBO->AddColorAttachment(0, this->ImageTexture);
-    state->PopDrawFramebufferBinding();
-    this->ImageSize[0] = size[0];
-    this->ImageSize[1] = size[1];
-  }
+  set.FBO->ReleaseGraphicsResources(rw);
+  set.FBO->SetContext(rw);
   state->PushDrawFramebufferBinding();
-  this->ImageFBO->Bind(GL_DRAW_FRAMEBUFFER);
-  this->ImageFBO->ActivateDrawBuffer(0);
+  set.FBO->Bind(GL_DRAW_FRAMEBUFFER);
+  for (int layer = 0; layer < facelinked::RayStateLayers; ++layer)
   {
-    vtkOpenGLState::ScopedglViewport viewport(state);
-    vtkOpenGLState::ScopedglClearColor clearColor(state);
-    // The renderer's scissor box is the viewport's, in the window: it would
-    // cut this image where the viewport does not start at the origin.
-    vtkOpenGLState::ScopedglEnableDisable scissor(state, GL_SCISSOR_TEST);
-    vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
-    vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
-    vtkOpenGLState::ScopedglDepthMask depthMask(state);
-    state->vtkglDisable(GL_SCISSOR_TEST);
-    state->vtkglDisable(GL_DEPTH_TEST);
-    state->vtkglDisable(GL_BLEND);
-    state->vtkglDepthMask(GL_FALSE);
-    state->vtkglViewport(0, 0, size[0], size[1]);
-    state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
-    state->vtkglClear(GL_COLOR_BUFFER_BIT);
-    this->VAO->Bind();
-    vtkOpenGLRenderUtilities::DrawFullScreenQuad();
-    this->VAO->Release();
+    set.FBO->AddColorAttachment(layer, set.Texture, layer);
   }
+  const bool complete = set.FBO->CheckFrameBufferStatus(GL_DRAW_FRAMEBUFFER);
   state->PopDrawFramebufferBinding();
-  this->ReleaseBoundTextures();
+  if (!complete)
+  {
+    error = "this OpenGL cannot render into the ray state's integer layers (framebuffer incomplete)";
+    return false;
+  }
+  set.Size[0] = size[0];
+  set.Size[1] = size[1];
   return true;
 }
 
-void vtkFaceLinkedVolumeMapper::vtkInternals::ReadImage(
-  vtkOpenGLRenderWindow* rw, std::vector<float>& pixels)
+bool vtkFaceLinkedVolumeMapper::vtkInternals::DrawEntryHints(vtkOpenGLRenderWindow* rw,
+  vtkMatrix4x4* localToClip, const int size[2], std::string& error)
+{
+  static const char* const vs = "//VTK::System::Dec\n"
+                                "in vec3 vertexMC;\n"
+                                "uniform mat4 uLocalToClip;\n"
+                                "void main() { gl_Position = uLocalToClip * vec4(vertexMC, 1.0); }\n";
+  static const char* const fs =
+    "//VTK::System::Dec\n"
+    "#extension GL_ARB_explicit_attrib_location : require\n"
+    "uniform usamplerBuffer uTriangleFaces;\n"
+    "layout(location = 0) out uvec4 fragHint;\n"
+    "//VTK::Output::Dec\n"
+    "void main()\n"
+    "{\n"
+    "  uint f = texelFetch(uTriangleFaces, gl_PrimitiveID).x + 1u;\n"
+    "  fragHint = uvec4(f, f, 0u, 0u);\n"
+    "}\n";
+  vtkShaderProgram* program = rw->GetShaderCache()->ReadyShaderProgram(vs, fs, "");
+  if (!program)
+  {
+    error = "the shader that rasterizes the entries does not compile or link (see the error above)";
+    return false;
+  }
+  if (this->HintProgram != program)
+  {
+    this->HintVAO->ReleaseGraphicsResources();
+    this->HintVAO->Bind();
+    if (!this->HintVAO->AddAttributeArray(
+          program, this->HintVertices, "vertexMC", 0, 3 * sizeof(float), VTK_FLOAT, 3, false))
+    {
+      error = "cannot bind the boundary triangles to the entry shader";
+      return false;
+    }
+    this->HintVAO->Release();
+    this->HintProgram = program;
+  }
+  vtkOpenGLState* state = rw->GetState();
+  if (this->EntryHintsSize[0] != size[0] || this->EntryHintsSize[1] != size[1])
+  {
+    this->EntryHintsDepth->ReleaseGraphicsResources(rw);
+    this->EntryHintsDepth->SetContext(rw);
+    if (!AllocateIntegerLayers(rw, this->EntryHints, size[0], size[1], 1) ||
+      !this->EntryHintsDepth->AllocateDepth(size[0], size[1], vtkTextureObject::Float32))
+    {
+      error = "cannot allocate the " + std::to_string(size[0]) + " x " + std::to_string(size[1]) +
+        " entry image (out of GPU memory?)";
+      return false;
+    }
+    this->EntryHintsFBO->ReleaseGraphicsResources(rw);
+    this->EntryHintsFBO->SetContext(rw);
+    state->PushDrawFramebufferBinding();
+    this->EntryHintsFBO->Bind(GL_DRAW_FRAMEBUFFER);
+    this->EntryHintsFBO->AddColorAttachment(0, this->EntryHints, 0);
+    this->EntryHintsFBO->AddDepthAttachment(this->EntryHintsDepth);
+    state->PopDrawFramebufferBinding();
+    this->EntryHintsSize[0] = size[0];
+    this->EntryHintsSize[1] = size[1];
+  }
+  this->HintFaces.Texture->Activate();
+  program->SetUniformi("uTriangleFaces", this->HintFaces.Texture->GetTextureUnit());
+  program->SetUniformMatrix("uLocalToClip", localToClip);
+  state->PushDrawFramebufferBinding();
+  this->EntryHintsFBO->Bind(GL_DRAW_FRAMEBUFFER);
+  this->EntryHintsFBO->ActivateDrawBuffer(0);
+  {
+    vtkOpenGLState::ScopedglViewport viewport(state);
+    vtkOpenGLState::ScopedglEnableDisable scissor(state, GL_SCISSOR_TEST);
+    vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
+    vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+    vtkOpenGLState::ScopedglEnableDisable cull(state, GL_CULL_FACE);
+    vtkOpenGLState::ScopedglDepthMask depthMask(state);
+    vtkOpenGLState::ScopedglDepthFunc depthFunc(state);
+    vtkOpenGLState::ScopedglColorMask colorMask(state);
+    state->vtkglDisable(GL_SCISSOR_TEST);
+    state->vtkglDisable(GL_BLEND);
+    state->vtkglDisable(GL_CULL_FACE);
+    state->vtkglEnable(GL_DEPTH_TEST);
+    state->vtkglDepthMask(GL_TRUE);
+    state->vtkglViewport(0, 0, size[0], size[1]);
+    // Integer colour is cleared with glClearBuffer (glClear's colour is a
+    // float one); the depth twice, for the nearest and for the farthest.
+    const GLuint none[4] = { 0, 0, 0, 0 };
+    state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glClearBufferuiv(GL_COLOR, 0, none);
+    const GLfloat far = 1.0f, near = 0.0f;
+    this->HintVAO->Bind();
+    glClearBufferfv(GL_DEPTH, 0, &far);
+    state->vtkglDepthFunc(GL_LESS);
+    state->vtkglColorMask(GL_TRUE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * this->HintTriangles));
+    glClearBufferfv(GL_DEPTH, 0, &near);
+    state->vtkglDepthFunc(GL_GREATER);
+    state->vtkglColorMask(GL_FALSE, GL_TRUE, GL_FALSE, GL_FALSE);
+    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * this->HintTriangles));
+    this->HintVAO->Release();
+  }
+  state->PopDrawFramebufferBinding();
+  this->HintFaces.Texture->Deactivate();
+  return true;
+}
+
+bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPasses(vtkOpenGLRenderWindow* rw,
+  vtkShaderProgram* program, const int size[2], int maxPasses, bool readBack, vtkTextureObject* hints,
+  PassCounts& counts, std::string& error)
 {
   vtkOpenGLState* state = rw->GetState();
-  pixels.resize(4 * static_cast<std::size_t>(this->ImageSize[0]) * this->ImageSize[1]);
-  state->PushReadFramebufferBinding();
-  this->ImageFBO->Bind(GL_READ_FRAMEBUFFER);
-  state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, this->ImageSize[0], this->ImageSize[1], GL_RGBA, GL_FLOAT, pixels.data());
-  state->PopReadFramebufferBinding();
+  if (this->NoRayState->GetHandle() == 0 &&
+    !AllocateIntegerLayers(rw, this->NoRayState, 1, 1, facelinked::RayStateLayers))
+  {
+    error = "cannot allocate a 1 x 1 ray state texture";
+    return false;
+  }
+  if (!this->AllocateRayStates(rw, 0, size, error))
+  {
+    return false;
+  }
+  this->ImageSize[0] = size[0];
+  this->ImageSize[1] = size[1];
+  const std::size_t rays = static_cast<std::size_t>(size[0]) * size[1];
+  counts = PassCounts();
+  vtkOpenGLState::ScopedglViewport viewport(state);
+  // The renderer's scissor box is the viewport's, in the window: it would
+  // cut this image where the viewport does not start at the origin.
+  vtkOpenGLState::ScopedglEnableDisable scissor(state, GL_SCISSOR_TEST);
+  vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
+  vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+  vtkOpenGLState::ScopedglDepthMask depthMask(state);
+  state->vtkglDisable(GL_SCISSOR_TEST);
+  state->vtkglDisable(GL_DEPTH_TEST);
+  state->vtkglDisable(GL_BLEND);
+  state->vtkglDepthMask(GL_FALSE);
+  state->vtkglViewport(0, 0, size[0], size[1]);
+  bool ok = true;
+  for (int pass = 0; pass < maxPasses; ++pass)
+  {
+    // Pass k writes set k % 2 and reads the other.
+    const int write = pass % 2;
+    if (!this->AllocateRayStates(rw, write, size, error))
+    {
+      ok = false;
+      break;
+    }
+    vtkTextureObject* input = pass > 0 ? this->RayStates[1 - write].Texture.GetPointer()
+      : hints                        ? hints
+                                     : this->NoRayState.GetPointer();
+    input->Activate();
+    program->SetUniformi("uRayStateIn", input->GetTextureUnit());
+    program->SetUniformi("uResume", pass == 0 ? 0 : 1);
+    program->SetUniformi("uEntryHints", pass == 0 && hints ? 1 : 0);
+    program->SetUniformi("uLastPass", pass + 1 == maxPasses ? 1 : 0);
+    state->PushDrawFramebufferBinding();
+    this->RayStates[write].FBO->Bind(GL_DRAW_FRAMEBUFFER);
+    this->RayStates[write].FBO->ActivateDrawBuffers(facelinked::RayStateLayers);
+    this->VAO->Bind();
+    vtkOpenGLRenderUtilities::DrawFullScreenQuad();
+    this->VAO->Release();
+    state->PopDrawFramebufferBinding();
+    input->Deactivate();
+    this->LastRayState = write;
+    counts.Passes = pass + 1;
+    if (!readBack)
+    {
+      break;
+    }
+    // The stage words (layer 1, x): how many rays go on, and how many
+    // were given up.
+    this->StageWords.resize(rays);
+    state->PushReadFramebufferBinding();
+    this->RayStates[write].FBO->Bind(GL_READ_FRAMEBUFFER);
+    state->vtkglReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels(0, 0, size[0], size[1], GL_RED_INTEGER, GL_UNSIGNED_INT, this->StageWords.data());
+    state->PopReadFramebufferBinding();
+    std::size_t going = 0;
+    counts.GivenUp = counts.OverBudget = counts.EnteredByHint = 0;
+    for (const std::uint32_t word : this->StageWords)
+    {
+      const std::uint32_t stage = word & facelinked::RayStageMask;
+      going += stage < facelinked::RayDone ? 1 : 0;
+      counts.GivenUp += stage >= facelinked::RayGivenUp ? 1 : 0;
+      counts.OverBudget += stage == facelinked::RayOverBudget ? 1 : 0;
+      counts.EnteredByHint += (word & facelinked::RayEnteredByHint) ? 1 : 0;
+    }
+    if (going == 0)
+    {
+      break;
+    }
+  }
+  this->ReleaseBoundTextures();
+  return ok;
 }
 
 bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
   vtkOpenGLRenderWindow* rw, std::string& error)
 {
-  static const char* const fs = "//VTK::System::Dec\n"
-                                "in vec2 texCoord;\n"
-                                "uniform sampler2D uImage;\n"
-                                "//VTK::Output::Dec\n"
-                                "void main() { gl_FragData[0] = texture(uImage, texCoord); }\n";
+  // The colour layer of the rays' state, drawn over the viewport. Its
+  // texels are integers (float bits), which a texture unit cannot filter:
+  // OpenGL's linear filter with clamping to the edge, written out; where
+  // the image is the viewport, each pixel reads its own ray.
+  static const char* const fs =
+    "//VTK::System::Dec\n"
+    "#extension GL_ARB_shader_bit_encoding : require\n"
+    "in vec2 texCoord;\n"
+    "uniform usampler3D uRayState;\n"
+    "uniform ivec2 uImageSize;\n"
+    "uniform int uSameSize;\n"
+    "//VTK::Output::Dec\n"
+    "vec4 Ray(ivec2 p)\n"
+    "{\n"
+    "  p = clamp(p, ivec2(0), uImageSize - 1);\n"
+    "  return uintBitsToFloat(texelFetch(uRayState, ivec3(p, 0), 0));\n"
+    "}\n"
+    "void main()\n"
+    "{\n"
+    "  vec2 u = texCoord * vec2(uImageSize);\n"
+    "  if (uSameSize == 1)\n"
+    "  {\n"
+    "    gl_FragData[0] = Ray(ivec2(u));\n"
+    "    return;\n"
+    "  }\n"
+    "  u -= 0.5;\n"
+    "  vec2 i0 = floor(u), f = u - i0;\n"
+    "  ivec2 p = ivec2(i0);\n"
+    "  vec4 lo = mix(Ray(p), Ray(p + ivec2(1, 0)), f.x);\n"
+    "  vec4 hi = mix(Ray(p + ivec2(0, 1)), Ray(p + ivec2(1, 1)), f.x);\n"
+    "  gl_FragData[0] = mix(lo, hi, f.y);\n"
+    "}\n";
   vtkShaderProgram* program = ReadyQuadProgram(rw, fs, this->CompositeVAO, this->CompositeProgram,
-    "the shader that draws the subsampled image", error);
+    "the shader that draws the rays' image", error);
   if (!program)
   {
     return false;
   }
-  this->ImageTexture->Activate();
-  program->SetUniformi("uImage", this->ImageTexture->GetTextureUnit());
+  vtkTextureObject* image = this->RayStates[this->LastRayState].Texture;
+  image->Activate();
+  program->SetUniformi("uRayState", image->GetTextureUnit());
+  program->SetUniform2i("uImageSize", this->ImageSize);
   vtkOpenGLState* state = rw->GetState();
+  GLint viewport[4];
+  glGetIntegerv(GL_VIEWPORT, viewport);
+  program->SetUniformi(
+    "uSameSize", viewport[2] == this->ImageSize[0] && viewport[3] == this->ImageSize[1] ? 1 : 0);
   {
     vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
     vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
@@ -1107,12 +1388,13 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
     state->vtkglDisable(GL_DEPTH_TEST);
     state->vtkglDepthMask(GL_FALSE);
     state->vtkglEnable(GL_BLEND);
+    // Premultiplied colour composited over what is already drawn.
     state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     this->CompositeVAO->Bind();
     vtkOpenGLRenderUtilities::DrawFullScreenQuad();
     this->CompositeVAO->Release();
   }
-  this->ImageTexture->Deactivate();
+  image->Deactivate();
   return true;
 }
 
@@ -1130,58 +1412,6 @@ float vtkFaceLinkedVolumeMapper::vtkInternals::AdjustImageSampleDistance(
   return static_cast<float>(
     std::min<double>(std::max<double>(self->ImageSampleDistance * factor, self->MinimumImageSampleDistance),
       self->MaximumImageSampleDistance));
-}
-
-void vtkFaceLinkedVolumeMapper::vtkInternals::CountGivenUpRays(const std::vector<unsigned char>& before,
-  const std::vector<unsigned char>& after, const std::vector<float>& image, vtkIdType& incomplete,
-  vtkIdType& overBudget)
-{
-  // (255, 0, 255) where the walk failed, (255, 1, 255) where the ray ran out
-  // of llvmpipe's loop budget. In the viewport only pixels this pass turned
-  // magenta count: another volume's given-up rays may be magenta already.
-  const auto magenta = [](const unsigned char* p) { return p[0] == 255 && p[1] <= 1 && p[2] == 255; };
-  for (std::size_t i = 0; i + 3 < after.size() && i + 3 < before.size(); i += 4)
-  {
-    if (magenta(&after[i]) && !magenta(&before[i]))
-    {
-      ++incomplete;
-      overBudget += after[i + 1] == 1 ? 1 : 0;
-    }
-  }
-  // The subsampled image holds exactly what the shader wrote: (1, 0, 1, 1)
-  // or (1, 1/255, 1, 1).
-  for (std::size_t i = 0; i + 3 < image.size(); i += 4)
-  {
-    if (image[i] == 1.0f && image[i + 1] < 1.5f / 255.0f && image[i + 2] == 1.0f && image[i + 3] == 1.0f)
-    {
-      ++incomplete;
-      overBudget += image[i + 1] > 0.5f / 255.0f ? 1 : 0;
-    }
-  }
-}
-
-void vtkFaceLinkedVolumeMapper::vtkInternals::ReadColor(
-  vtkOpenGLRenderWindow* rw, const Viewport& vp, std::vector<unsigned char>& pixels)
-{
-  // The render framebuffer may be multisampled (glReadPixels fails on it),
-  // so resolve it with a blit into our own single-sampled colour texture
-  // and read that.
-  vtkOpenGLState* state = rw->GetState();
-  pixels.resize(4 * static_cast<std::size_t>(vp.Width) * vp.Height);
-  GLint drawBuffer = GL_COLOR_ATTACHMENT0;
-  glGetIntegerv(GL_DRAW_BUFFER0, &drawBuffer);
-  state->PushReadFramebufferBinding();
-  state->PushDrawFramebufferBinding();
-  state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<unsigned int>(vp.DrawFramebuffer));
-  state->vtkglReadBuffer(static_cast<unsigned int>(drawBuffer));
-  this->DepthFBO->Bind(GL_DRAW_FRAMEBUFFER);
-  state->vtkglBlitFramebuffer(vp.X0, vp.Y0, vp.X0 + vp.Width, vp.Y0 + vp.Height, 0, 0, vp.Width,
-    vp.Height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-  this->DepthFBO->Bind(GL_READ_FRAMEBUFFER);
-  state->vtkglReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, vp.Width, vp.Height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
-  state->PopDrawFramebufferBinding();
-  state->PopReadFramebufferBinding();
 }
 
 void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
@@ -1297,7 +1527,6 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   const int image[2] = { std::max(1, static_cast<int>(vp.Width / this->ImageSampleDistance)),
     std::max(1, static_cast<int>(vp.Height / this->ImageSampleDistance)) };
-  const bool subsampled = image[0] != vp.Width || image[1] != vp.Height;
   this->LastImageSize[0] = image[0];
   this->LastImageSize[1] = image[1];
 
@@ -1309,56 +1538,55 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
 
-  // 6. The pass: a full-image quad running the walk per ray.
+  // 6. The entry pass, where it may stand for the BVH: the parts of the mesh
+  // do not overlap (the shader checks the rest, ray by ray).
+  vtkTextureObject* hints = nullptr;
+  if (this->RasterizedEntries && !in.PartsOverlap && in.HintTriangles > 0)
+  {
+    vtkNew<vtkMatrix4x4> modelToClip, localToClip, toModel;
+    vtkInternals::ModelToClip(ren, vol, vp, modelToClip);
+    for (int k = 0; k < 3; ++k)
+    {
+      toModel->SetElement(k, 3, in.Origin[k]);
+    }
+    vtkMatrix4x4::Multiply4x4(modelToClip, toModel, localToClip);
+    // vtkShaderProgram::SetUniformMatrix hands its rows to GLSL as columns.
+    localToClip->Transpose();
+    if (!in.DrawEntryHints(rw, localToClip, image, error))
+    {
+      fail(error);
+      return;
+    }
+    hints = in.EntryHints;
+  }
+  // 7. The passes: a full-image quad running the walk per ray.
   vtkShaderProgram* program = in.PrepareRayPass(this, rw, ren, vol, vp, mode, preIntegrated, error);
   if (!program)
   {
     fail(error);
     return;
   }
-  // Incomplete rays are drawn (1, 0, 1, 1), which the blend leaves as is:
-  // to count them, read the viewport before and after the pass. A
-  // subsampled pass has an image of its own to read.
-  const bool count = this->CountIncompleteRays && (subsampled || vp.HasDepth);
-  std::vector<unsigned char> before, after;
-  std::vector<float> rays;
-  if (count && !subsampled)
+  // The passes: read back after each wherever a ray may stop before its
+  // end (a finite budget) or the given-up rays are counted.
+  const char* glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const bool llvmpipe = glRenderer && std::strstr(glRenderer, "llvmpipe");
+  const bool count = this->CountIncompleteRays;
+  const bool readBack = count || vtkInternals::PassBudget(this, llvmpipe) < VTK_INT_MAX;
+  vtkInternals::PassCounts passes;
+  if (!in.RayPasses(rw, program, image, this->MaximumNumberOfPasses, readBack, hints, passes, error) ||
+    !in.CompositeImage(rw, error))
   {
-    in.ReadColor(rw, vp, before);
+    fail(error);
+    return;
   }
-  if (subsampled)
-  {
-    if (!in.RayPassToImage(rw, image, error))
-    {
-      fail(error);
-      return;
-    }
-    if (count)
-    {
-      in.ReadImage(rw, rays);
-    }
-    if (!in.CompositeImage(rw, error))
-    {
-      fail(error);
-      return;
-    }
-  }
-  else
-  {
-    in.RayPass(rw, program);
-    if (count)
-    {
-      in.ReadColor(rw, vp, after);
-    }
-  }
+  this->LastNumberOfPasses = passes.Passes;
+  this->NumberOfRasterizedEntries = readBack ? passes.EnteredByHint : 0;
 
-  // 7. The rays the shader gave up on.
-  this->NumberOfIncompleteRays = 0;
-  this->NumberOfRaysOverLoopBudget = 0;
-  if (count)
+  // 8. The rays the shader gave up on.
+  this->NumberOfIncompleteRays = readBack ? passes.GivenUp : 0;
+  this->NumberOfRaysOverLoopBudget = readBack ? passes.OverBudget : 0;
+  if (readBack)
   {
-    vtkInternals::CountGivenUpRays(before, after, rays, this->NumberOfIncompleteRays,
-      this->NumberOfRaysOverLoopBudget);
     const vtkIdType walkFailures = this->NumberOfIncompleteRays - this->NumberOfRaysOverLoopBudget;
     if (walkFailures > 0)
     {
@@ -1367,10 +1595,11 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     if (this->NumberOfRaysOverLoopBudget > 0)
     {
-      vtkWarningMacro(<< this->NumberOfRaysOverLoopBudget
-                      << " rays ran out of llvmpipe's loop budget (" << this->LoopBudget
-                      << " iterations); their pixels are magenta. A larger SampleDistance or "
-                         "SegmentLinear interpolation needs fewer iterations.");
+      vtkWarningMacro(<< this->NumberOfRaysOverLoopBudget << " rays could not be completed within "
+                      << passes.Passes << " passes of at most " << this->LoopBudget
+                      << " loop iterations (llvmpipe's budget); their pixels are magenta. A larger "
+                         "SampleDistance, SegmentLinear interpolation or more "
+                         "MaximumNumberOfPasses needs fewer.");
     }
   }
   else if (this->AutoAdjustSampleDistances)
@@ -1398,6 +1627,10 @@ void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "AutoAdjustSampleDistances: " << this->AutoAdjustSampleDistances << "\n";
   os << indent << "SkipTransparentCells: " << this->SkipTransparentCells << "\n";
   os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
+  os << indent << "LoopIterationsPerPass: " << this->LoopIterationsPerPass << "\n";
+  os << indent << "MaximumNumberOfPasses: " << this->MaximumNumberOfPasses << "\n";
+  os << indent << "LastNumberOfPasses: " << this->LastNumberOfPasses << "\n";
+  os << indent << "RasterizedEntries: " << this->RasterizedEntries << "\n";
   os << indent << "GPUMemoryBytes: " << this->GPUMemoryBytes << "\n";
   os << indent << "LastError: " << this->LastError << "\n";
 }

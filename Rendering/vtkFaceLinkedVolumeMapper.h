@@ -43,9 +43,13 @@
  *
  * @warning Under Mesa's llvmpipe (the CPU OpenGL of CI machines) a shader
  * invocation's loops end after 65535 iterations in all, counted per group
- * of pixels shaded together; the mapper gives up (magenta, counted in
- * GetNumberOfRaysOverLoopBudget) a ray that needs more than 40000 or whose
- * group ran out, which long MeanValue rays can at small SampleDistance.
+ * of pixels shaded together. A frame therefore takes as many passes as its
+ * rays need (see LoopIterationsPerPass): a ray keeps its state between
+ * passes and goes on from its last checkpoint, a point between two cells.
+ * Only a ray that cannot reach its next checkpoint within the driver's count
+ * (one cell segment sampled more than about 40000 times over its faces'
+ * triangles) or within MaximumNumberOfPasses is given up (magenta, counted
+ * in GetNumberOfRaysOverLoopBudget).
  *
  * @warning Needs OpenGL 3.2 with texture buffers; errors (no OpenGL render
  * window, a grid larger than GL_MAX_TEXTURE_BUFFER_SIZE, a shader that does
@@ -198,10 +202,11 @@ public:
   ///@{
   /**
    * Count the rays the shader could not complete (they are drawn magenta,
-   * (1, 0, 1)) after each render, by reading the viewport back before and
-   * after the pass, or the subsampled image once (default on; costs
-   * glReadPixels). A warning reports them. In a subsampled image a ray
-   * counts once, however many pixels its colour is spread over.
+   * (1, 0, 1)) after each render, from the rays' states read back after each
+   * pass (default on; costs a glReadPixels of 4 bytes per ray, which a
+   * frame that may take more passes needs anyway). A warning reports them.
+   * In a subsampled image a ray counts once, however many pixels its colour
+   * is spread over.
    * NumberOfRaysOverLoopBudget are those of them that ran out of llvmpipe's
    * loop budget (see LoopBudget) rather than failing in the walk.
    */
@@ -245,6 +250,58 @@ public:
    */
   vtkGetMacro(LoopBudget, int);
 
+  ///@{
+  /**
+   * Resumable passes. A ray that has used LoopIterationsPerPass loop
+   * iterations in a pass stops at its next checkpoint (between two cells,
+   * or between two runs through the mesh) and goes on from there in the
+   * next pass; its state takes 80 bytes per ray, twice (one set read, one
+   * written). 0 (default) means automatic: 24000 under llvmpipe (its
+   * driver ends a shader's loops at 65535), unbounded elsewhere (one pass).
+   * A finite value on a GPU keeps each pass short, under a driver's
+   * watchdog. MaximumNumberOfPasses (default 64) bounds the passes of a
+   * frame: a ray not done by then is given up. LastNumberOfPasses is what
+   * the last render took.
+   */
+  vtkSetClampMacro(LoopIterationsPerPass, int, 0, VTK_INT_MAX);
+  vtkGetMacro(LoopIterationsPerPass, int);
+  vtkSetClampMacro(MaximumNumberOfPasses, int, 1, 65536);
+  vtkGetMacro(MaximumNumberOfPasses, int);
+  vtkGetMacro(LastNumberOfPasses, int);
+  ///@}
+
+  ///@{
+  /**
+   * Rasterized entries (default on), as the paper's section 4.2 has them:
+   * before the first pass the boundary faces' triangles (the fans of warped
+   * faces) are drawn into an image of the nearest and the farthest face
+   * under each ray. A ray whose line meets the mesh's box only in front of
+   * the near plane then starts at the nearest face, once the watertight
+   * test through that face confirms it, instead of querying the boundary
+   * BVH, and a run that leaves the mesh through the farthest looks for no
+   * further entry. The BVH stays for everything else: re-entries of
+   * non-convex meshes, a camera inside or near the mesh, parts that
+   * overlap, and a hint the exact test does not confirm (an edge the
+   * rasterizer gave to the neighbouring face). Off only to measure it.
+   */
+  vtkSetMacro(RasterizedEntries, bool);
+  vtkGetMacro(RasterizedEntries, bool);
+  vtkBooleanMacro(RasterizedEntries, bool);
+  ///@}
+
+  /**
+   * Bytes of the boundary triangles that the entry pass draws (40 per
+   * triangle: three float points and the triangle's face), part of
+   * GPUMemoryBytes but not of GetBytesPerFace. Zero before an upload.
+   */
+  vtkIdType GetRasterizedEntryBytes() const;
+
+  /**
+   * Rays of the last render whose first entry was the rasterized one (no
+   * BVH query); counted with the incomplete rays (CountIncompleteRays).
+   */
+  vtkGetMacro(NumberOfRasterizedEntries, vtkIdType);
+
   /**
    * Number of uploads of the geometry so far (tests use it: changing the
    * transfer function, camera or window size uploads no geometry).
@@ -276,6 +333,11 @@ protected:
   vtkIdType GPUMemoryBytes = 0;
   int NumberOfPreIntegrationNodes = 0;
   int LoopBudget = 0;
+  int LoopIterationsPerPass = 0;
+  int MaximumNumberOfPasses = 64;
+  int LastNumberOfPasses = 0;
+  bool RasterizedEntries = true;
+  vtkIdType NumberOfRasterizedEntries = 0;
   int NumberOfGeometryUploads = 0;
   bool CountIncompleteRays = true;
   vtkIdType NumberOfIncompleteRays = 0;

@@ -23,7 +23,8 @@ function with:
     pre-integrated; sampled modes at several steps (first size only); the
     default mode at ImageSampleDistance 2 (the interactive frame) and with an
     opaque transfer function (every ray ends in its first cell: the cost of
-    the rays' set-up, reported as a share of the default frame);
+    the rays' set-up, reported as a share of the default frame); both of
+    these again with every entry from the BVH (RasterizedEntries off);
   - vtkProjectedTetrahedraMapper, vtkUnstructuredGridVolumeRayCastMapper
     (Bunyk) and vtkUnstructuredGridVolumeZSweepMapper on the
     vtkDataSetTriangleFilter output (they need tetrahedra).
@@ -297,11 +298,17 @@ def our_configs(first_size):
     # every ray ends in its first cell: the cost of the rays' set-up (entry
     # search and first cell), whatever the walk costs.
     configs += [(INTERACTIVE, "linear", "pre", 0), (SETUP_ONLY, "linear", "pre", 0)]
+    # The same two frames without the rasterized entries (every entry from
+    # the BVH, as before the entry pass): what the entry pass saves.
+    configs += [(BVH_ENTRIES, "linear", "pre", 0), (SETUP_BVH, "linear", "pre", 0)]
     return configs
 
 
 INTERACTIVE = "SegmentLinear PreIntegrated, ImageSampleDistance 2"
 SETUP_ONLY = "SegmentLinear PreIntegrated, opaque (ray set-up only)"
+BVH_ENTRIES = "SegmentLinear PreIntegrated, BVH entries only"
+SETUP_BVH = "SegmentLinear PreIntegrated, opaque, BVH entries only"
+OPAQUE = (SETUP_ONLY, SETUP_BVH)
 
 
 def opaque_property(prop, lo, hi, diag):
@@ -377,12 +384,14 @@ def run(args):
                 if label == INTERACTIVE:
                     mapper.AutoAdjustSampleDistancesOff()
                     mapper.SetImageSampleDistance(2.0)
-                used = opaque_property(prop, lo, hi, diag) if label == SETUP_ONLY else prop
+                if label in (BVH_ENTRIES, SETUP_BVH):
+                    mapper.SetRasterizedEntries(False)
+                used = opaque_property(prop, lo, hi, diag) if label in OPAQUE else prop
                 med, times, image, warm, stats = time_mapper(mapper, out, used, ren, size,
                                                              args.frames, args.cap)
                 row = dict(base, method="face-linked", mode=label, frames=len(times),
                            median_s=med, warmup_s=warm, **stats)
-                if image is not None and label != SETUP_ONLY:  # another picture
+                if image is not None and label not in OPAQUE:  # another picture
                     row["rmse"], row["max_error"], row["psnr"] = errors(image, reference)
                 if "(default)" in label:
                     default_time = med
@@ -459,6 +468,10 @@ def write_outputs(rows, args, device, seconds):
                 if by_mode.get(INTERACTIVE, {}).get("median_s"):
                     parts.append(f"ImageSampleDistance 2 {default['median_s'] / by_mode[INTERACTIVE]['median_s']:.2f}"
                                  " times faster than 1")
+                if by_mode.get(BVH_ENTRIES, {}).get("median_s") and by_mode.get(SETUP_BVH, {}).get("median_s"):
+                    parts.append(f"with every entry from the BVH the frame takes "
+                                 f"{by_mode[BVH_ENTRIES]['median_s'] / default['median_s']:.2f} times as long "
+                                 f"and the ray set-up {by_mode[SETUP_BVH]['median_s']:.3f} s")
                 lines += [f"At {size}: " + "; ".join(parts) + ".", ""]
         refs = {r["size"]: (r["reference_step"], r["reference_error"], r["reference_max_change"])
                 for r in sub}
@@ -576,7 +589,7 @@ def check_quick(rows):
                 failures.append(f"{r['mode']} did not run")
         elif r.get("incomplete"):
             failures.append(f"{r['mode']}: {r['incomplete']} incomplete rays")
-        if r["mode"] == SETUP_ONLY or (r["method"] != "face-linked" and r["mode"] not in QUICK_BOUNDS):
+        if r["mode"] in OPAQUE or (r["method"] != "face-linked" and r["mode"] not in QUICK_BOUNDS):
             continue  # another transfer function: no reference; or no bound
         rmse_bound, max_bound = QUICK_BOUNDS.get(r["mode"], QUICK_POINT_MODES)
         if r.get("rmse") is None or r["rmse"] > rmse_bound:

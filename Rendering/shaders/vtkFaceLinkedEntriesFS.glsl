@@ -14,6 +14,7 @@ uniform usamplerBuffer uBVHFaces;
 float FanEntryAfter(uint f, int direction, float tMin, float prevT, uint prevFace)
 {
   float best = Infinity;
+  gCrossingOnEdge = false;
   uint b = VertexBegin(f), e = VertexEnd(f);
   vec3 c = WatertightTransform(FanCentre(f));
   vec3 p = WatertightTransform(VertexPoint(b));
@@ -36,6 +37,7 @@ float FanEntryAfter(uint f, int direction, float tMin, float prevT, uint prevFac
       if (after && T >= tMin && T < best)
       {
         best = T;
+        gCrossingOnEdge = u == 0.0 || v == 0.0 || w == 0.0;
       }
     }
     p = q;
@@ -123,14 +125,61 @@ uint NearReentry(vec3 o, vec3 v, uint x, float t, float tol)
   return best;
 }
 
+vec3 InverseDirection(vec3 v)
+{
+  return vec3(v.x != 0.0 ? 1.0 / v.x : Infinity, v.y != 0.0 ? 1.0 / v.y : Infinity,
+    v.z != 0.0 ? 1.0 / v.z : Infinity);
+}
+
+// The interval [t0, t1] of the line o + t v in BVH node's padded box (empty
+// where t0 > t1), and the node's children or faces (count 0: an inner node,
+// its children first and node + 1).
+void NodeInterval(int node, vec3 o, vec3 v, vec3 inv, out float t0, out float t1, out int first, out int count)
+{
+  vec4 lo = texelFetch(uBVHNodes, 2 * node);
+  vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
+  // Slab test on the padded box (float boxes from double ones).
+  vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal);
+  vec3 ta = (lo.xyz - pad - o) * inv, tb = (hi.xyz + pad - o) * inv;
+  vec3 tlo = min(ta, tb), thi = max(ta, tb);
+  for (int k = 0; k < 3; ++k)
+  {
+    if (v[k] == 0.0)
+    {
+      bool outside = o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k];
+      tlo[k] = outside ? Infinity : -Infinity;
+      thi[k] = outside ? -Infinity : Infinity;
+    }
+  }
+  t0 = max(max(tlo.x, tlo.y), tlo.z);
+  t1 = min(min(thi.x, thi.y), thi.z);
+  count = int(hi.w);
+  first = int(lo.w);
+}
+
+// Where the line enters the mesh through boundary face f (walk::FindEntries)
+// after (prevT, prevFace) in (t, face) order, at or after tMin; Infinity if
+// it does not. Boundary faces face their cell, so along the stored
+// winding's normal when that runs along the plane normal; the watertight
+// test of a fanned face's fan or a planar face's triangles.
+float EntryThrough(uint f, vec3 o, vec3 v, float tMin, float prevT, uint prevFace)
+{
+  int direction = WindingAlongNormal(f) ? 1 : -1;
+  if (IsFanned(f))
+  {
+    return FanEntryAfter(f, direction, tMin, prevT, prevFace);
+  }
+  float t;
+  return CrossPlanarFace(f, o, v, direction, t) ? t : Infinity;
+}
+
 // The entry (t, face) after (prevT, prevFace) in (t, face) order, with
 // t >= tMin: the next boundary face the line o + t v enters through.
 void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float entryT, out uint entryFace)
 {
   entryT = Infinity;
   entryFace = NoFace;
-  vec3 inv = vec3(v.x != 0.0 ? 1.0 / v.x : Infinity, v.y != 0.0 ? 1.0 / v.y : Infinity,
-    v.z != 0.0 ? 1.0 / v.z : Infinity);
+  vec3 inv = InverseDirection(v);
   int stack[64];
   int top = 0;
   stack[top++] = 0;
@@ -138,27 +187,13 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
   {
     ++gLoopIterations;
     int node = stack[--top];
-    vec4 lo = texelFetch(uBVHNodes, 2 * node);
-    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
-    // Slab test on the padded box (float boxes from double ones).
-    vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal);
-    vec3 ta = (lo.xyz - pad - o) * inv, tb = (hi.xyz + pad - o) * inv;
-    vec3 tlo = min(ta, tb), thi = max(ta, tb);
-    for (int k = 0; k < 3; ++k)
-    {
-      if (v[k] == 0.0)
-      {
-        bool outside = o[k] < lo[k] - pad[k] || o[k] > hi[k] + pad[k];
-        tlo[k] = outside ? Infinity : -Infinity;
-        thi[k] = outside ? -Infinity : Infinity;
-      }
-    }
-    float t0 = max(max(tlo.x, tlo.y), tlo.z), t1 = min(min(thi.x, thi.y), thi.z);
+    float t0, t1;
+    int first, count;
+    NodeInterval(node, o, v, inv, t0, t1, first, count);
     if (t0 > t1 || t1 < tMin || t0 > entryT)
     {
       continue;
     }
-    int count = int(hi.w), first = int(lo.w);
     if (count == 0)
     {
       if (top + 2 <= 64)
@@ -172,21 +207,7 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
     {
       ++gLoopIterations;
       uint f = texelFetch(uBVHFaces, i).x;
-      // Where the line enters the mesh through f (walk::FindEntries):
-      // boundary faces face their cell, so along the stored winding's
-      // normal when that runs along the plane normal; the watertight test of
-      // a fanned face's fan or a planar face's triangles.
-      float t = Infinity;
-      int direction = WindingAlongNormal(f) ? 1 : -1;
-      if (IsFanned(f))
-      {
-        t = FanEntryAfter(f, direction, tMin, prevT, prevFace);
-      }
-      else
-      {
-        float tPlanar;
-        t = CrossPlanarFace(f, o, v, direction, tPlanar) ? tPlanar : Infinity;
-      }
+      float t = EntryThrough(f, o, v, tMin, prevT, prevFace);
       bool after = t > prevT || (t == prevT && f > prevFace);
       bool better = t < entryT || (t == entryT && f < entryFace);
       if (t < Infinity && t >= tMin && after && better)
@@ -195,5 +216,28 @@ void NextEntry(vec3 o, vec3 v, float tMin, float prevT, uint prevFace, out float
         entryFace = f;
       }
     }
+  }
+}
+
+// Rasterized entries (the paper's section 4.2): the boundary triangles
+// nearest and farthest along each pixel's ray, drawn before the first pass
+// (vtkFaceLinkedVolumeMapper: EntryHints) and read here as hints. They stand
+// for a BVH query only where nothing can come before them: the line meets
+// the mesh's box at t >= 0 only (no entry behind the near plane, the camera
+// outside), and (the caller's part) the parts do not overlap. The nearest
+// is the first entry if the exact test through that face says so, off its
+// triangles' edges (else: the BVH, whose (t, face) order decides between
+// faces that share the crossing); a run that leaves the mesh through the
+// farthest has no entry after it.
+uint gNearHint = NoFace, gFarHint = NoFace;
+void SetEntryHints(vec3 o, vec3 v, uvec2 hints)
+{
+  float t0, t1;
+  int first, count;
+  NodeInterval(0, o, v, InverseDirection(v), t0, t1, first, count);
+  if (t0 >= 0.0)
+  {
+    gNearHint = hints.x > 0u ? hints.x - 1u : NoFace;
+    gFarHint = hints.y > 0u ? hints.y - 1u : NoFace;
   }
 }

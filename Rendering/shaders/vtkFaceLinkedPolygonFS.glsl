@@ -289,8 +289,15 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
 // where (walk::CrossPlanarFace): the watertight test of the triangles
 // (first vertex, k, k + 1), whose signed hits sum to the polygon's winding
 // number about the crossing (non-convex polygons too); t at the plane.
+// Whether the last CrossPlanarFace or FanEntryAfter crossing lies on an
+// edge of one of the triangles it counted (an edge function exactly 0):
+// there a neighbouring face may hold the same crossing (the rasterized
+// entries leave such rays to the BVH, whose tie rule decides).
+bool gCrossingOnEdge = false;
+
 bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
 {
+  gCrossingOnEdge = false;
   uint b = VertexBegin(f), e = VertexEnd(f);
   t = 0.0;
   if (e < b + 3u)
@@ -315,6 +322,7 @@ bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
     if (inside && det != 0.0)
     {
       winding += det > 0.0 ? -1 : 1; // +1: the ray runs along the triangle's normal
+      gCrossingOnEdge = gCrossingOnEdge || u == 0.0 || v == 0.0 || w == 0.0;
     }
     p = q;
     ip = iq;

@@ -401,12 +401,18 @@ bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
 
 // One run from a boundary entry (Walker::Walk); composites the parts in
 // [tLow, tHigh]. Returns false when the ray is given up (pixel marked).
-bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tLow, float tHigh, float tol,
-  inout int crossings, inout float tEnd, inout vec4 acc)
+// It begins in the cell that gRay's walk fields name (a boundary entry, or
+// where the last pass stopped), and stops there again (`suspended`) where
+// Checkpoint says so: after a step that advanced t, the walk's memory is
+// what those fields hold (the zero-step memory is empty then, and a cell
+// entered by a tie over a boundary face is not a checkpoint).
+bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, inout int crossings,
+  inout float tEnd, inout vec4 acc, out bool suspended)
 {
-  uint entryFace = startFace;
-  bool entrySide = true;
-  float t = tStart;
+  suspended = false;
+  uint entryFace = gRay.EntryFace;
+  bool entrySide = gRay.EntrySide;
+  float t = gRay.T;
   gEndFace = NoFace;
   // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced.
   uint zero[FL_ZERO_STEP_MEMORY];
@@ -420,11 +426,11 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
   // boundary face (Walker::Walk).
   bool tieEntered = false;
   // The face and side by which the previous cell was entered, and when.
-  uint backFace = NoFace;
-  bool backSide = true;
-  float backT = 0.0;
-  bool haveEntryScalar = false;
-  float entryScalar = 0.0;
+  uint backFace = gRay.BackFace;
+  bool backSide = gRay.BackSide;
+  float backT = gRay.BackT;
+  bool haveEntryScalar = gRay.HaveEntryScalar;
+  float entryScalar = gRay.EntryScalar;
   while (true)
   {
     ++gLoopIterations;
@@ -582,7 +588,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
       backT = t;
     }
     float tExit = max(t, exit.T);
-    if (tExit > t + tol)
+    bool advanced = tExit > t + tol;
+    if (advanced)
     {
       for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
       {
@@ -627,5 +634,24 @@ bool Walk(vec3 o, vec3 v, float lenScale, uint startFace, float tStart, float tL
     // Continue in the cell on the other side of the exit face.
     entryFace = exit.Face;
     entrySide = !exit.Side;
+    if (advanced && !tieEntered)
+    {
+      gRay.Stage = FL_RAY_IN_WALK;
+      gRay.EntryFace = entryFace;
+      gRay.EntrySide = entrySide;
+      gRay.T = t;
+      gRay.BackFace = backFace;
+      gRay.BackSide = backSide;
+      gRay.BackT = backT;
+      gRay.HaveEntryScalar = haveEntryScalar;
+      gRay.EntryScalar = entryScalar;
+      gRay.Crossings = crossings;
+      gRay.Acc = acc;
+      if (Checkpoint())
+      {
+        suspended = true;
+        return true;
+      }
+    }
   }
 }

@@ -309,6 +309,17 @@ def single_cell(cell_type):
     return _attach_scalars(_make_grid(pts, cells))
 
 
+def polygon_prism(n):
+    """One VTK_POLYHEDRON: a unit-high prism over a regular n-gon (n + 2
+    faces, about 4n triangles). Mean value coordinates in it cost O(n) per
+    sample: the cell the GPU's loop budget cannot afford at a small step."""
+    base = _regular_polygon(n)
+    pts = np.vstack([base, base + (0, 0, 1)])
+    faces = [list(range(n - 1, -1, -1)), list(range(n, 2 * n))]
+    faces += [[i, (i + 1) % n, n + (i + 1) % n, n + i] for i in range(n)]
+    return _attach_scalars(_make_grid(pts, [(VTK_POLYHEDRON, faces)]))
+
+
 # --------------------------------------------------------------------------
 # Conforming blocks
 # --------------------------------------------------------------------------

@@ -533,7 +533,12 @@ def test_gpu_memory_per_face():
             table += 4 * 512 * 512 + 20 * m.GetNumberOfPreIntegrationNodes()
         else:
             assert m.GetNumberOfPreIntegrationNodes() == 0
-        assert abs(m.GetBytesPerFace() * faces + table - m.GetGPUMemoryBytes()) < 1e-6
+        # The boundary triangles of the entry pass: 40 bytes each, at least
+        # one per boundary face and at most one per vertex of one.
+        hints = m.GetRasterizedEntryBytes()
+        boundary = build(M.voronoi_box(100, seed=2))[0].GetNumberOfBoundaryFaces()
+        assert hints % 40 == 0 and boundary <= hints // 40 <= 12 * boundary, hints
+        assert abs(m.GetBytesPerFace() * faces + table + hints - m.GetGPUMemoryBytes()) < 1e-6
     # The grid's buffers from the layout (FaceLinkedGPULayout.h) and the
     # structure's own counts, not from the mapper's sums: per face a plane
     # and a link record (16 + 8 bytes), a vertex offset (4 bytes, one more
@@ -1152,34 +1157,149 @@ def test_mode_fallback_and_bytes_per_face():
     assert cell_bytes < per_mode["linear"][1]
 
 
-def test_loop_budget_gives_up_rays_instead_of_wrong_pixels():
-    """Mesa's llvmpipe ends a shader invocation's loops after 65535
-    iterations in all. Mean value sampling at a tiny step needs more on long
-    rays: those rays must come out magenta and counted, and every other
-    pixel right (not silently truncated)."""
-    out, prop, ren = default_scene(M.voronoi_box(40, seed=3), "pscalar", "point", unit=6.0)
+def _is_llvmpipe(win):
+    """Decided by the driver's own name, not by the mapper under test."""
+    renderer = [l for l in win.ReportCapabilities().splitlines() if "renderer string" in l]
+    return any("llvmpipe" in l for l in renderer), renderer
+
+
+def _magenta(rgb):
+    return (rgb[..., 0] > 0.99) & (rgb[..., 1] < 0.01) & (rgb[..., 2] > 0.99)
+
+
+def _mean_value_scene(step_fraction, w, h, passes=None, grid=None):
+    """Mean value sampling at diagonal / step_fraction on 40 Voronoi cells
+    (or `grid`): (GPU image, mapper, CPU reference image composited,
+    window, renderer)."""
+    grid = M.voronoi_box(40, seed=3) if grid is None else grid
+    out, prop, ren = default_scene(grid, "pscalar", "point", unit=6.0)
     win = facelinked.vtkFaceLinkedEGLRenderWindow()
-    step = scene.diagonal(out) / 3000.0
-    w, h = 48, 36
+    step = scene.diagonal(out) / step_fraction
     gpu, mapper, _ = scene.gpu_image(out, ren, prop, w, h, "pscalar", "point", step, window=win,
                                      interpolation="meanvalue", integration="sampled")
-    # Decided by the driver's own name, not by the mapper under test: on
-    # llvmpipe the mapper must apply a budget.
-    renderer = [l for l in win.ReportCapabilities().splitlines() if "renderer string" in l]
-    if not any("llvmpipe" in l for l in renderer):
-        pytest.skip(f"the loop budget applies to llvmpipe only, not {renderer}")
-    assert mapper.GetLoopBudget() > 0, "llvmpipe, but the mapper applies no loop budget"
-    magenta = (gpu[..., 0] > 0.99) & (gpu[..., 1] < 0.01) & (gpu[..., 2] > 0.99)
-    print(f"{mapper.GetNumberOfIncompleteRays()} rays given up of {w * h}")
-    assert mapper.GetNumberOfIncompleteRays() == magenta.sum() > 0
+    if passes is not None:
+        mapper.SetMaximumNumberOfPasses(passes)
+        win.Render()
+        gpu = scene.grab_rgb(win)
     image, _ = scene.reference_image(out, ren, prop, w, h, "pscalar", "point", step,
                                      interpolation="meanvalue", integration="sampled")
     cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
-    d = np.abs(gpu - cpu).max(axis=2)[~magenta]
-    assert d.max() < 0.03, d.max()
+    return gpu, mapper, cpu, win, ren
+
+
+def _finish(win, ren):
     ren.RemoveAllViewProps()
     win.RemoveRenderer(ren)
     win.Finalize()
+
+
+def test_long_rays_complete_over_several_passes():
+    """Mesa's llvmpipe ends a shader invocation's loops after 65535
+    iterations in all. Mean value sampling at diagonal/1000 needs more on
+    most rays of this scene: they stop at a checkpoint and go on in further
+    passes. None is given up, and every pixel matches the CPU reference.
+    (In one pass, before the passes were resumable, 617 of these 1,728
+    rays were given up.)"""
+    gpu, mapper, cpu, win, ren = _mean_value_scene(1000.0, 48, 36)
+    llvmpipe, renderer = _is_llvmpipe(win)
+    print(f"{mapper.GetLastNumberOfPasses()} passes, {mapper.GetNumberOfIncompleteRays()} rays given up")
+    assert mapper.GetNumberOfIncompleteRays() == 0 and not _magenta(gpu).any()
+    if llvmpipe:
+        assert mapper.GetLoopBudget() > 0, "llvmpipe, but the mapper applies no loop budget"
+        assert mapper.GetLastNumberOfPasses() > 1  # the scene needs them there
+    d = np.abs(gpu - cpu).max(axis=2)
+    assert d.max() < 0.03, d.max()
+    _finish(win, ren)
+
+
+def test_rays_beyond_the_loop_budget_are_given_up_not_wrong():
+    """A ray that cannot reach its next checkpoint within the driver's count
+    (one cell segment sampled 512 times over the 400 triangles of a prism
+    over a 100-gon) or within MaximumNumberOfPasses (1 here) is given up:
+    magenta, counted apart as over the loop budget, with a warning; every
+    other pixel is right, not silently cut off."""
+    from fltest import Messages
+
+    for fraction, passes, grid in ((3000.0, None, M.polygon_prism(100)), (1000.0, 1, None)):
+        gpu, mapper, cpu, win, ren = _mean_value_scene(fraction, 48, 36, passes, grid)
+        llvmpipe, renderer = _is_llvmpipe(win)
+        if not llvmpipe:
+            pytest.skip(f"the loop budget applies to llvmpipe only, not {renderer}")
+        messages = Messages(mapper)
+        win.Render()
+        magenta = _magenta(scene.grab_rgb(win))
+        print(f"diagonal/{fraction:.0f}, at most {mapper.GetMaximumNumberOfPasses()} passes: "
+              f"{mapper.GetNumberOfIncompleteRays()} rays given up of {48 * 36}")
+        assert mapper.GetNumberOfIncompleteRays() == mapper.GetNumberOfRaysOverLoopBudget()
+        assert mapper.GetNumberOfIncompleteRays() == magenta.sum() > 0
+        assert any("loop iterations" in w for w in messages.warnings), messages.warnings
+        d = np.abs(gpu - cpu).max(axis=2)[~_magenta(gpu)]
+        assert d.max() < 0.03, d.max()
+        _finish(win, ren)
+
+
+@pytest.mark.parametrize("name", ["flange_nonconvex_cells", "camera_inside", "hanging_nodes_cell",
+                                  "perturbed_hexes", "torus_nonconvex", "offset_1e6"])
+def test_resumed_passes_give_the_same_image(name):
+    """A ray's state between passes must be all of it: with 40 loop
+    iterations per pass a frame takes many passes (every ray stops at
+    checkpoints within walks and between runs), and the image is the single
+    pass's, bit for bit, at full resolution and subsampled. Any field the
+    state dropped (the cell, the walk's memory of the cell behind, the
+    carried entry scalar, the last entry) changes pixels."""
+    out, prop, ren, array, assoc = SCENES[name]()
+    images = {}
+    for budget in (0, 40):
+        for distance in (1.0, 2.0):
+            win, mapper, _ = subsampled_scene(out, ren, prop, array, assoc, W, H, distance)
+            if budget:
+                mapper.SetLoopIterationsPerPass(budget)
+                mapper.SetMaximumNumberOfPasses(4096)
+            win.Render()
+            assert not mapper.GetLastError() and mapper.GetNumberOfIncompleteRays() == 0
+            images[budget, distance] = (scene.grab_rgb(win), mapper.GetLastNumberOfPasses())
+            _finish(win, ren)
+    for distance in (1.0, 2.0):
+        (one, n1), (many, n) = images[0, distance], images[40, distance]
+        print(f"{name} at distance {distance}: {n1} and {n} passes, "
+              f"{(one != many).any(axis=2).sum()} pixels differ")
+        assert n >= 2 and n >= 2 * n1
+        assert np.array_equal(one, many)
+
+
+@pytest.mark.parametrize("name", ["flange_nonconvex_cells", "torus_nonconvex", "lattice_rays",
+                                  "perturbed_hexes", "offset_1e6", "camera_inside", "parallel"])
+def test_rasterized_entries_change_no_pixel(name):
+    """The entry pass only stands for BVH queries whose answer it knows (the
+    first entry, confirmed by the exact test through the face it names; no
+    entry after the farthest boundary face): the image is the BVH's, bit for
+    bit, on non-convex meshes (re-entries), on rays exactly through the
+    lattice's edges and vertices (an edge the rasterizer gives to the
+    neighbouring face), far from the origin, and with the camera inside.
+    And it is used: most rays that reach the mesh start at a rasterized
+    entry, none where the camera is inside (their lines meet the mesh
+    behind the near plane)."""
+    out, prop, ren, array, assoc = SCENES[name]()
+    images, hinted = {}, {}
+    for on in (True, False):
+        win, mapper, _ = subsampled_scene(out, ren, prop, array, assoc, W, H, 1.0)
+        mapper.SetRasterizedEntries(on)
+        win.Render()
+        assert not mapper.GetLastError() and mapper.GetNumberOfIncompleteRays() == 0
+        images[on] = scene.grab_rgb(win)
+        assert mapper.GetRasterizedEntryBytes() > 0
+        hinted[on] = mapper.GetNumberOfRasterizedEntries()
+        _finish(win, ren)
+    assert hinted[False] == 0
+    hinted = hinted[True]
+    mesh = (np.abs(images[True] - images[True][0, 0]).max(axis=2) > 0.0).sum()
+    differ = (images[True] != images[False]).any(axis=2)
+    print(f"{name}: {differ.sum()} pixels differ; {hinted} of about {mesh} rays entered by the hint")
+    assert not differ.any()
+    if name == "camera_inside":
+        assert hinted == 0
+    else:
+        assert hinted > 0.75 * mesh
 
 
 def upsampled(rgba, width, height):
