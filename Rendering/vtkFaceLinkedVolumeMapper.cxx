@@ -290,37 +290,45 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   }
   vtkNew<vtkOpenGLVertexArrayObject> CompositeVAO;
   vtkShaderProgram* CompositeProgram = nullptr;
-  // The last render time of each (renderer, volume), for
-  // AutoAdjustSampleDistances (identities only, never dereferenced).
+  // The last render of each (renderer, volume), for
+  // AutoAdjustSampleDistances (identities only, never dereferenced): its
+  // time and image sample distance, kept apart for interactive renders
+  // (an allocated time under 1 s) and still ones, as
+  // vtkGPUVolumeRayCastMapper keeps its SmallTimeToDraw and BigTimeToDraw.
+  // A still render that followed a slow interactive one would otherwise
+  // scale the interactive distance (10) by a root of the still budget and
+  // come out just above 1: not quite full resolution, and only when the
+  // machine is busy.
   struct RenderTime
   {
     const void* Renderer;
     const void* Volume;
-    double Seconds;
+    double Seconds[2]; ///< [still, interactive]; 0: none yet
+    float Distance[2];
   };
   std::vector<RenderTime> RenderTimes;
-  double LastRenderTime(const void* ren, const void* vol) const
-  {
-    for (const RenderTime& r : this->RenderTimes)
-    {
-      if (r.Renderer == ren && r.Volume == vol)
-      {
-        return r.Seconds;
-      }
-    }
-    return 0.0;
-  }
-  void StoreRenderTime(const void* ren, const void* vol, double seconds)
+  static int RenderClass(vtkVolume* vol) { return vol->GetAllocatedRenderTime() < 1.0 ? 1 : 0; }
+  RenderTime* FindRenderTime(const void* ren, const void* vol)
   {
     for (RenderTime& r : this->RenderTimes)
     {
       if (r.Renderer == ren && r.Volume == vol)
       {
-        r.Seconds = seconds;
-        return;
+        return &r;
       }
     }
-    this->RenderTimes.push_back({ ren, vol, seconds });
+    return nullptr;
+  }
+  void StoreRenderTime(const void* ren, vtkVolume* vol, double seconds, float distance)
+  {
+    RenderTime* r = this->FindRenderTime(ren, vol);
+    if (!r)
+    {
+      this->RenderTimes.push_back({ ren, vol, { 0.0, 0.0 }, { 1.0f, 1.0f } });
+      r = &this->RenderTimes.back();
+    }
+    r->Seconds[RenderClass(vol)] = seconds;
+    r->Distance[RenderClass(vol)] = distance;
   }
   vtkWeakPointer<vtkWindow> Window; // where the GPU resources live
   bool GeometryOnGPU = false;
@@ -396,7 +404,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     int maxPasses, bool readBack, vtkTextureObject* hints, PassCounts& counts, std::string& error);
   bool CompositeImage(vtkOpenGLRenderWindow* rw, std::string& error);
   // AutoAdjustSampleDistances: the distance for this render.
-  float AdjustImageSampleDistance(vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol) const;
+  float AdjustImageSampleDistance(vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol);
   std::vector<vtkTextureObject*> BoundTextures;
   void ReleaseBoundTextures()
   {
@@ -1399,19 +1407,29 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
 }
 
 float vtkFaceLinkedVolumeMapper::vtkInternals::AdjustImageSampleDistance(
-  vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol) const
+  vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol)
 {
   // vtkUnstructuredGridVolumeRayCastMapper's rule: the image's pixel count
   // scales the time, so the distance goes with the square root of the
-  // ratio of the last time to the allocated one. No time yet (a first
-  // render) or no allocation: the minimum.
-  const double last = this->LastRenderTime(ren, vol);
+  // ratio of the last time to the allocated one; here the last render of
+  // the same class (interactive or still), or, before the first of its
+  // class, that of the other (so that the first interactive frame after a
+  // slow still one subsamples already). No time yet (a first render) or no
+  // allocation: the minimum.
+  const RenderTime* r = this->FindRenderTime(ren, vol);
+  int from = RenderClass(vol);
+  if (r && r->Seconds[from] <= 0.0)
+  {
+    from = 1 - from;
+  }
+  const double last = r ? r->Seconds[from] : 0.0;
+  const double distance = r ? r->Distance[from] : 1.0;
   const double allocated = vol->GetAllocatedRenderTime();
   const double factor =
     last > 0.0 && allocated > 0.0 && std::isfinite(allocated) ? std::sqrt(last / allocated) : 0.0;
-  return static_cast<float>(
-    std::min<double>(std::max<double>(self->ImageSampleDistance * factor, self->MinimumImageSampleDistance),
-      self->MaximumImageSampleDistance));
+  return static_cast<float>(std::min<double>(
+    std::max<double>(distance * factor, self->MinimumImageSampleDistance),
+    self->MaximumImageSampleDistance));
 }
 
 void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
@@ -1610,7 +1628,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   this->TimeToDraw =
     std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  in.StoreRenderTime(ren, vol, this->TimeToDraw);
+  in.StoreRenderTime(ren, vol, this->TimeToDraw, this->ImageSampleDistance);
 }
 
 void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)

@@ -151,16 +151,19 @@ public:
    * 2 x 2 pixels, into an image of a quarter of the viewport's pixels that
    * is then drawn over the viewport with linear filtering. With
    * AutoAdjustSampleDistances (default on) every render sets it from the
-   * last render's time t of this volume in this renderer and the time the
-   * renderer allocates to the volume, T (vtkProp::GetAllocatedRenderTime,
-   * which follows the render window's desired update rate):
-   * ImageSampleDistance *= sqrt(t / T), clamped to
+   * time the renderer allocates to the volume, T (vtkProp::
+   * GetAllocatedRenderTime, which follows the render window's desired
+   * update rate), and the last render of this volume in this renderer of
+   * the same kind, interactive (T under 1 s, VTK's convention) or still:
+   * its distance d and its time t give d * sqrt(t / T), clamped to
    * [MinimumImageSampleDistance, MaximumImageSampleDistance] (defaults 1
-   * and 10). An interactor raises the desired update rate while the user
-   * drags (ParaView's view asks for 5 frames per second) and lowers it for
-   * the still frame (1e-4 in VTK, 0.002 in ParaView), whose allocated time
-   * then gives the minimum distance, 1: full resolution. The first render
-   * of a volume, with no time yet, uses the minimum. Below 1 the image is
+   * and 10). Before the first render of a kind, the last render of the
+   * other kind stands in. An interactor raises the desired update rate
+   * while the user drags (ParaView's view asks for 5 frames per second) and
+   * lowers it for the still frame (1e-4 in VTK, 0.002 in ParaView), which
+   * then comes back at the still frames' distance: 1, full resolution,
+   * wherever a still frame fits its allocation. The first render of a
+   * volume, with no time yet, uses the minimum. Below 1 the image is
    * larger than the viewport and drawn with the same linear filter, which
    * averages at most 2 x 2 rays per pixel.
    */

@@ -1379,7 +1379,12 @@ def test_automatic_image_sample_distance_follows_the_desired_update_rate():
     is at full resolution; a desired update rate the frames cannot reach
     raises the distance (within MaximumImageSampleDistance); the still rate
     (VTK's default 1e-4 frames per second) brings back the full-resolution
-    picture, pixel for pixel."""
+    picture, pixel for pixel. So does a modest still budget (ParaView's is
+    83 s per prop): a still render adjusts from the last still render, not
+    from the interactive one just before it, whose distance (20 here)
+    scaled by the root of its time over a 1 s budget would leave the
+    still frame just above 1 (blurred) whenever that interactive frame took
+    more than 2.5 ms."""
     out, prop, ren, array, assoc = scene_flange()
     win, mapper, vol = subsampled_scene(out, ren, prop, array, assoc, W, H)
     assert mapper.GetAutoAdjustSampleDistances() and mapper.GetImageSampleDistance() == 1.0
@@ -1403,6 +1408,20 @@ def test_automatic_image_sample_distance_follows_the_desired_update_rate():
     assert 0.0 < np.abs(interactive - still).max()
     win.SetDesiredUpdateRate(0.0001)
     win.Render()
+    assert mapper.GetImageSampleDistance() == 1.0 and mapper.GetLastImageSize() == (W, H)
+    assert np.array_equal(scene.grab_rgb(win), still)
+    still_time = mapper.GetTimeToDraw()
+    mapper.SetMaximumImageSampleDistance(20.0)
+    win.SetDesiredUpdateRate(1000.0)
+    win.Render()
+    win.Render()
+    assert mapper.GetImageSampleDistance() == 20.0
+    interactive_time = mapper.GetTimeToDraw()
+    budget = max(1.0, 2.0 * still_time)  # one prop: the volume gets it all
+    win.SetDesiredUpdateRate(1.0 / budget)
+    win.Render()
+    assert vol.GetAllocatedRenderTime() >= 1.0
+    print(f"still {still_time:.4f} s, interactive at 20 {interactive_time:.4f} s, still budget {budget:.2f} s")
     assert mapper.GetImageSampleDistance() == 1.0 and mapper.GetLastImageSize() == (W, H)
     assert np.array_equal(scene.grab_rgb(win), still)
 
