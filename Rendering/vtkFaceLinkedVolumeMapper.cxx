@@ -240,7 +240,10 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   double OpticalShift = 0.0, OpticalScale = 1.0; ///< the normalisation the nodes were uploaded with
   double Range[2] = { 0.0, 1.0 };
   bool ClampColor = true, ClampOpacity = true;
-  // Opaque depth, blitted into a framebuffer of our own.
+  // Opaque depth, blitted into a framebuffer of our own. Its colour
+  // attachment is never read (the passes write the rays' own targets): it
+  // keeps the framebuffer complete whatever draw buffer is current (OpenGL
+  // 3.2 calls a draw buffer without an attachment incomplete).
   vtkNew<vtkTextureObject> DepthTexture;
   vtkNew<vtkTextureObject> DepthColor;
   vtkNew<vtkOpenGLFramebufferObject> DepthFBO;
