@@ -1588,11 +1588,10 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   // The passes: read back after each wherever a ray may stop before its
-  // end (a finite budget) or the given-up rays are counted.
-  const char* glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-  const bool llvmpipe = glRenderer && std::strstr(glRenderer, "llvmpipe");
-  const bool count = this->CountIncompleteRays;
-  const bool readBack = count || vtkInternals::PassBudget(this, llvmpipe) < VTK_INT_MAX;
+  // end (a finite budget) or the given-up rays are counted. PrepareRayPass
+  // set a loop budget exactly where the driver is llvmpipe.
+  const bool llvmpipe = this->LoopBudget > 0;
+  const bool readBack = this->CountIncompleteRays || vtkInternals::PassBudget(this, llvmpipe) < VTK_INT_MAX;
   vtkInternals::PassCounts passes;
   if (!in.RayPasses(rw, program, image, this->MaximumNumberOfPasses, readBack, hints, passes, error) ||
     !in.CompositeImage(rw, error))

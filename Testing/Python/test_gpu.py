@@ -1198,8 +1198,8 @@ def test_long_rays_complete_over_several_passes():
     iterations in all. Mean value sampling at diagonal/1000 needs more on
     most rays of this scene: they stop at a checkpoint and go on in further
     passes. None is given up, and every pixel matches the CPU reference.
-    (In one pass, before the passes were resumable, 617 of these 1,728
-    rays were given up.)"""
+    (In one pass, before the passes were resumable, 264 of these 1,728
+    rays were given up; 3 passes now.)"""
     gpu, mapper, cpu, win, ren = _mean_value_scene(1000.0, 48, 36)
     llvmpipe, renderer = _is_llvmpipe(win)
     print(f"{mapper.GetLastNumberOfPasses()} passes, {mapper.GetNumberOfIncompleteRays()} rays given up")
