@@ -180,10 +180,12 @@ struct GPUStructure
   /// Bytes of the arrays that are always uploaded, per face.
   static constexpr std::size_t FaceBytes = sizeof(GPUFacePlane) + sizeof(GPUFaceLinks);
   std::size_t Bytes() const;
-  /// The layout's #defines for the shader (FL_FACE_SIZE, FL_BRICK_SHIFT):
-  /// compiled in rather than uniforms, because llvmpipe runs both sides of
-  /// a branch, so that a uniform choice between a fetch and none still paid
-  /// the fetch (the flange's frames were 25 % slower).
+  /// The layout's #defines for the shader (FL_FACE_SIZE, FL_BRICK_SHIFT,
+  /// and FL_HAS_FANS and FL_HAS_NON_CONVEX: whether any face is fanned, any
+  /// cell non-convex): compiled in rather than uniforms, because llvmpipe
+  /// runs both sides of a branch, so that a uniform choice between a fetch
+  /// and none still paid the fetch (the flange's frames were 25 % slower),
+  /// and a mesh without fans paid for the fan tests of every face visit.
   std::string ShaderDefines() const;
 
   // The records read as the shader reads them (vtkFaceLinkedStructureFS.glsl).

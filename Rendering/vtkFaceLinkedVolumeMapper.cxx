@@ -88,6 +88,17 @@ std::string FragmentShader(const std::string& layoutDefines)
   return fs;
 }
 
+// The mode as #defines, not uniforms: llvmpipe runs both sides of every
+// branch, so a shader that held every mode's code paid for all of them in
+// each (removing the others' made the flange's default frame about 8 %
+// faster). FL_INTERPOLATION: the InterpolationMode's value (1 cell constant,
+// 2 segment-linear, 3 mean value); FL_PRE_INTEGRATED: 1 or 0.
+std::string ModeDefines(facelinked::InterpolationMode mode, bool preIntegrated)
+{
+  return "#define FL_INTERPOLATION " + std::to_string(static_cast<int>(mode)) +
+    "\n#define FL_PRE_INTEGRATED " + std::string(preIntegrated ? "1" : "0") + "\n";
+}
+
 // A full-screen-quad program with fragment shader fs, bound, and its VAO
 // prepared for it (again only when the shader cache returns another
 // program); nullptr with `error` naming `what` otherwise.
@@ -212,7 +223,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   // The layout's variant (FaceLinkedGPULayout.h) and the fragment shader
   // composed for it, once per upload rather than per frame.
   int FaceSize = 0, BrickShift = 0;
-  std::string FragmentSource;
+  std::string LayoutDefines; // the uploaded layout's variant (GPUStructure::ShaderDefines)
   // Scalars, rebuilt when the array or the geometry changes. They go to the
   // GPU normalised in double, u = (s - ScalarShift) * ScalarScale over the
   // array's finite range, so that float32 keeps their precision however
@@ -581,7 +592,7 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
     return false;
   }
   this->PackedForPoints = pointScalars;
-  this->FragmentSource = FragmentShader(this->Packed.ShaderDefines());
+  this->LayoutDefines = this->Packed.ShaderDefines();
   this->FaceSize = static_cast<int>(this->Packed.FaceSize);
   this->BrickShift = static_cast<int>(this->Packed.BrickShift);
   const int limit = self->MaximumTextureBufferTexels;
@@ -896,7 +907,11 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   const Viewport& vp, facelinked::InterpolationMode mode, bool preIntegrated, std::string& error)
 {
   const double unitDistance = vol->GetProperty()->GetScalarOpacityUnitDistance(0);
-  vtkShaderProgram* program = ReadyQuadProgram(rw, this->FragmentSource.c_str(), this->VAO,
+  // One program per layout variant and mode: a mode change compiles (or
+  // takes from VTK's shader cache) another, as vtkOpenGLGPUVolumeRayCastMapper
+  // rebuilds its shader when its blend mode changes.
+  const std::string source = FragmentShader(this->LayoutDefines + ModeDefines(mode, preIntegrated));
+  vtkShaderProgram* program = ReadyQuadProgram(rw, source.c_str(), this->VAO,
     this->PreparedProgram, "the face-linked ray-casting shader", error);
   if (!program)
   {
@@ -1029,8 +1044,6 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
     program->SetUniformi(b.Name, b.Texture->GetTextureUnit());
     this->BoundTextures.push_back(b.Texture);
   }
-  program->SetUniformi("uInterpolation", static_cast<int>(mode));
-  program->SetUniformi("uPreIntegrated", preIntegrated ? 1 : 0);
   program->SetUniformi("uSkipTransparent", self->SkipTransparentCells ? 1 : 0);
   if (preIntegrated)
   {

@@ -218,7 +218,7 @@ void AddMeanValueSegment(inout vec4 acc, uint face, bool front, vec3 o, vec3 v, 
         // a NaN (or infinite) value at a vertex: transparent
         haveK = false;
       }
-      else if (uPreIntegrated == 0)
+      else if (FL_PRE_INTEGRATED == 0)
       {
         Add(acc, Lookup(s), h);
       }
@@ -234,7 +234,7 @@ void AddMeanValueSegment(inout vec4 acc, uint face, bool front, vec3 o, vec3 v, 
       }
       prev = s;
     }
-    if (uPreIntegrated == 1 && haveK)
+    if (FL_PRE_INTEGRATED == 1 && haveK)
     {
       AddSegmentPreIntegratedFrom(acc, prev, prev, 0.5 * h, k);
     }

@@ -22,7 +22,7 @@ uniform vec4 uOpticalBelow, uOpticalAbove;
 // entries 0..i with opacity > 0.
 uniform samplerBuffer uOpacityPrefix;
 uniform int uSkipTransparent;
-uniform int uPreIntegrated; // 1: partial pre-integration, 0: sampled
+// FL_PRE_INTEGRATED (a #define of the mode): 1 partial pre-integration, 0 sampled.
 
 
 vec4 Lookup(float s)

@@ -285,6 +285,66 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
   return ahead.Hit ? ahead : behind;
 }
 
+// CrossFan's nearest crossing at or after tFrom only, what an exit needs
+// (Walker::Exit takes a fan only ahead): the same triangles in the same
+// order, so the same crossing, without the slot for one behind. Each spoke
+// (centre to vertex) is shared by two triangles and evaluated once: the
+// value EdgeFunction would give both of them, negated for one. On llvmpipe
+// both sides of every branch run, so what is not computed at all is what
+// is saved; this is the walk's most frequent loop. `scalar`: FanScalar of
+// the crossing, from the point scalars the loop fetches with the points
+// anyway (the same sum in the same order), so that an exit's scalar needs
+// no second loop over the face.
+FanCrossing CrossFanAhead(uint f, int direction, float tFrom, out float scalar)
+{
+  FanCrossing ahead = FanCrossing(false, false, 0.0, vec3(0.0), 0u);
+  float det0 = 1.0;
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 c = WatertightTransform(FanCentre(f));
+  vec4 pb = VertexPointAndScalar(b);
+  vec3 p = WatertightTransform(pb.xyz);
+  int ip = int(VertexPointId(b));
+  float sum = pb.w, sp = pb.w; // the scalars' sum, vertex k's scalar
+  float sk = 0.0, sk1 = 0.0;   // the crossed triangle's vertex scalars
+  // EdgeFunction(c, -1, p, ip): the centre's id is below every point's.
+  float first = p.x * c.y - p.y * c.x;
+  float spokeP = first;
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    uint k1 = k + 1u < e ? k + 1u : b;
+    vec4 qs = VertexPointAndScalar(k1);
+    vec3 q = WatertightTransform(qs.xyz);
+    int iq = int(VertexPointId(k1));
+    float spokeQ = k + 1u < e ? q.x * c.y - q.y * c.x : first;
+    sum += k + 1u < e ? qs.w : 0.0;
+    float u = EdgeFunction(p, ip, q, iq);
+    float v = -spokeQ; // EdgeFunction(q, iq, c, -1)
+    float w = spokeP;  // EdgeFunction(c, -1, p, ip)
+    bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+    float det = u + v + w;
+    if (inside && det != 0.0 && (det > 0.0 ? -1 : 1) == direction)
+    {
+      float T = (u * c.z + v * p.z + w * q.z) / det;
+      if (T >= tFrom && (!ahead.Hit || T < ahead.T))
+      {
+        ahead = FanCrossing(true, u == 0.0 || v == 0.0 || w == 0.0, T, vec3(u, v, w), k);
+        det0 = det;
+        sk = sp;
+        sk1 = qs.w;
+      }
+    }
+    p = q;
+    ip = iq;
+    spokeP = spokeQ;
+    sp = qs.w;
+  }
+  ahead.Weights /= det0;
+  float mean = sum / float(e - b);
+  scalar = ahead.Weights.x * mean + ahead.Weights.y * sk + ahead.Weights.z * sk1;
+  return ahead;
+}
+
 // Whether the ray crosses planar face f with orientation `direction`, and
 // where (walk::CrossPlanarFace): the watertight test of the triangles
 // (first vertex, k, k + 1), whose signed hits sum to the polygon's winding

@@ -10,8 +10,11 @@ uniform usamplerBuffer uVertexIds;     // four point ids per texel, 16 or 32 bit
 uniform samplerBuffer uPoints;          // (x, y, z, normalised point scalar)
 // The layout's variants are #defines (GPUStructure::ShaderDefines):
 // FL_FACE_SIZE, the vertices of every face (0: they differ, and offsets are
-// stored), and FL_BRICK_SHIFT (0: 32-bit ids; 31: 16-bit ids in one brick
-// based at 0; otherwise 16-bit ids in bricks of 2^FL_BRICK_SHIFT).
+// stored), FL_BRICK_SHIFT (0: 32-bit ids; 31: 16-bit ids in one brick
+// based at 0; otherwise 16-bit ids in bricks of 2^FL_BRICK_SHIFT), and
+// FL_HAS_FANS and FL_HAS_NON_CONVEX (0: no face of the grid is fanned, no
+// cell non-convex; then the flags read as constants and the compiler drops
+// the fan tests and the non-convex exit).
 #if FL_FACE_SIZE == 0
 uniform usamplerBuffer uVertexOffsets; // first vertex reference of each face
 #endif
@@ -36,13 +39,30 @@ void Next(inout uint f, inout bool front)
   f = w & FL_LINK_MASK;
 }
 
+// The same from a face's link words already fetched: a loop over a cell's
+// faces carries the current face's words, so that each visit fetches one
+// texel of links (on llvmpipe a fetch is a call of about 40 instructions).
+void NextFromLinks(inout uint f, inout bool front, uvec2 l)
+{
+  uint w = front ? l.x : l.y;
+  front = (w & FL_LINK_SIDE_IS_FRONT) != 0u;
+  f = w & FL_LINK_MASK;
+}
+bool LinksBoundary(uvec2 l) { return (l.y & FL_LINK_MASK) == FL_LINK_NONE; }
+bool LinksFanned(uvec2 l) { return FL_HAS_FANS == 1 && (l.x & FL_LINK_FANNED) != 0u; }
+bool LinksWindingAlongNormal(uvec2 l) { return (l.y & FL_LINK_WINDING_ALONG_NORMAL) != 0u; }
+
 bool IsBoundary(uint f) { return (Links(f).y & FL_LINK_MASK) == FL_LINK_NONE; }
 bool CellIsNonConvex(uint f, bool front)
 {
+#if FL_HAS_NON_CONVEX == 0
+  return false;
+#else
   uvec2 l = Links(f);
   return ((front ? l.x : l.y) & FL_LINK_CELL_NON_CONVEX) != 0u;
+#endif
 }
-bool IsFanned(uint f) { return (Links(f).x & FL_LINK_FANNED) != 0u; }
+bool IsFanned(uint f) { return FL_HAS_FANS == 1 && (Links(f).x & FL_LINK_FANNED) != 0u; }
 bool WindingAlongNormal(uint f) { return (Links(f).y & FL_LINK_WINDING_ALONG_NORMAL) != 0u; }
 
 vec4 PlaneTowards(uint f, bool front)

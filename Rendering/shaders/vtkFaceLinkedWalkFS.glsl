@@ -8,7 +8,11 @@
 
 uniform int uMaxCrossings;  // bound on cell crossings per ray
 uniform int uPartsOverlap;  // 1: parts of the mesh overlap (walk the union)
-uniform int uInterpolation; // 1 CellConstant, 2 SegmentLinear, 3 MeanValue
+// FL_INTERPOLATION (1 CellConstant, 2 SegmentLinear, 3 MeanValue) and
+// FL_PRE_INTEGRATED (1: partial pre-integration, 0: sampled) are #defines
+// of the mapper's mode (vtkFaceLinkedVolumeMapper: ModeDefines), so that a
+// mode's shader holds no code of the others: llvmpipe runs both sides of
+// every branch.
 uniform samplerBuffer uFaceCellValues; // (front cell's value, back cell's value), normalised
 
 // A face of the current cell the ray could leave through (walk::Candidate).
@@ -19,22 +23,36 @@ struct Candidate
   float T;
   bool Fanned;
   bool OnEdge;
+  // A fanned candidate's point scalar at its crossing, kept for the exit
+  // (CrossingScalar would find the same crossing again).
+  bool HaveFan;
+  float FanScalar;
 };
+Candidate MakeCandidate(uint f, bool side, float t, bool fanned, bool onEdge)
+{
+  return Candidate(f, side, t, fanned, onEdge, false, 0.0);
+}
 
 // Whether the ray can leave the cell on side `side` of face f, where, and
 // whether through an edge or vertex of a fan's triangle (Walker::Exit).
-bool Exit(uint f, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool onEdge)
+// links: f's link words. fan: a fanned face's crossing (Hit false where
+// there is none ahead; then Exit is false and s and onEdge are not used)
+// and its point scalar.
+bool Exit(uint f, uvec2 links, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool onEdge,
+  out FanCrossing fan, out float fanScalar)
 {
   onEdge = false;
   s = Infinity;
-  if (IsFanned(f))
+  fan = FanCrossing(false, false, 0.0, vec3(0.0), 0u);
+  fanScalar = 0.0;
+  if (LinksFanned(links))
   {
     // Leaving the cell: against the normal towards it.
-    int towardsCell = (WindingAlongNormal(f) ? 1 : -1) * (side ? 1 : -1);
-    FanCrossing x = CrossFan(f, -towardsCell, tFrom);
-    s = x.T;
-    onEdge = x.OnEdge;
-    return x.Hit && x.T >= tFrom; // a fan only ahead (Walker::Exit says why)
+    int towardsCell = (LinksWindingAlongNormal(links) ? 1 : -1) * (side ? 1 : -1);
+    fan = CrossFanAhead(f, -towardsCell, tFrom, fanScalar); // a fan only ahead (Walker::Exit says why)
+    s = fan.T;
+    onEdge = fan.OnEdge;
+    return fan.Hit;
   }
   vec4 pl = PlaneTowards(f, side);
   float denom = dot(pl.xyz, v);
@@ -61,15 +79,21 @@ bool gCheckFirstSegment = false;
 // ended otherwise: at tHigh, opaque, only touching, on a boundary edge).
 uint gEndFace = NoFace;
 
+// `links` carries f's link words from one call to the next (start: those
+// of entryFace), so that each face visit fetches them once.
 bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
-  inout uint f, inout bool side, inout int phase, inout int visits, out Candidate c, out bool valid)
+  inout uint f, inout bool side, inout uvec2 links, inout int phase, inout int visits, out Candidate c,
+  out bool valid)
 {
   valid = false;
-  c = Candidate(NoFace, true, Infinity, false, false);
+  c = MakeCandidate(NoFace, true, Infinity, false, false);
+  FanCrossing fan;
+  float fanScalar;
   if (phase == 0)
   {
     ++gLoopIterations;
-    Next(f, side);
+    NextFromLinks(f, side, links);
+    links = Links(f);
     if (++visits > uMaxLoop)
     {
       phase = 3;
@@ -79,8 +103,9 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
     {
       float s;
       bool onEdge;
-      valid = Exit(f, side, o, v, t - tol, s, onEdge) && !(IsBoundary(f) && s <= gSkipBoundaryUntil);
-      c = Candidate(f, side, s, IsFanned(f), onEdge);
+      valid = Exit(f, links, side, o, v, t - tol, s, onEdge, fan, fanScalar) &&
+        !(LinksBoundary(links) && s <= gSkipBoundaryUntil);
+      c = Candidate(f, side, s, LinksFanned(links), onEdge, fan.Hit, fanScalar);
       return true;
     }
     phase = 1;
@@ -88,12 +113,14 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   if (phase == 1)
   {
     phase = 2;
-    if (IsFanned(entryFace))
+    if (LinksFanned(links)) // f is entryFace again
     {
       float s;
       bool onEdge;
-      valid = Exit(entryFace, entrySide, o, v, t + tol, s, onEdge) && s >= t + tol;
-      c = Candidate(entryFace, entrySide, s, true, onEdge);
+      valid = Exit(entryFace, links, entrySide, o, v, t + tol, s, onEdge, fan, fanScalar) && s >= t + tol;
+      // Its crossing is not kept: from t + tol, it need not be the one
+      // CrossingScalar finds from the exit's t - tol.
+      c = MakeCandidate(entryFace, entrySide, s, true, onEdge);
       return true;
     }
   }
@@ -107,10 +134,16 @@ float Miss(Candidate c, vec3 x)
 }
 
 // Whether c's polygon holds its own crossing (Walker::Holds).
+// The face's size only where the polygon misses: a loop over its vertices.
 bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
 {
+  miss = Miss(c, o + max(t, c.T) * v);
+  if (miss == 0.0)
+  {
+    return true;
+  }
   float size = max(FaceSize(c.Face), 1e-30);
-  miss = c.Fanned ? 0.0 : Miss(c, o + max(t, c.T) * v) / size;
+  miss /= size;
   return miss <= FL_POLYGON_MISS + tol * length(v) / size;
 }
 
@@ -125,6 +158,7 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
 {
   exit = nearest;
   uint f;
+  uvec2 links;
   bool side, valid;
   int phase, visits;
   Candidate c;
@@ -134,8 +168,8 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
   {
     bool found = false;
     Candidate clean;
-    f = entryFace; side = entrySide; phase = 0; visits = 0;
-    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+    f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
+    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
     {
       if (valid && c.Fanned && !c.OnEdge && c.T > t + tol && (!found || c.T < clean.T))
       {
@@ -163,8 +197,8 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
       return true;
     }
     bool found = false;
-    f = entryFace; side = entrySide; phase = 0; visits = 0;
-    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+    f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
+    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
     {
       if (valid && (!found || c.T < exit.T) && Holds(c, o, v, t, tol, miss))
       {
@@ -181,8 +215,8 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
   // the nearest; failing all, the one that misses least.
   bool found = false, bestHolds = false, bestInterior = false, boundaryHolds = false;
   float bestMiss = Infinity;
-  f = entryFace; side = entrySide; phase = 0; visits = 0;
-  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+  f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
   {
     if (!valid || c.T > nearest.T + tol)
     {
@@ -208,48 +242,69 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
 }
 
 // In a non-convex cell: the nearest crossing ahead whose polygon holds the
-// hit point (Walker::NonConvexExit).
-void NonConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, out Candidate exit)
+// hit point (Walker::NonConvexExit), chosen as the walk's one pass over
+// the cell's candidates goes (NonConvexConsider for each valid one, in the
+// same order as Walker::NonConvexExit's loop over its list), not in a pass
+// of its own: on llvmpipe a second pass ran, fan tests and all, whenever
+// any of the 8 pixels shaded together was in a non-convex cell.
+struct NonConvexChoice
+{
+  bool HaveBest, HaveClosest, HaveNearest;
+  Candidate Best, Closest, Nearest;
+  float ClosestMiss;
+};
+
+NonConvexChoice NoNonConvexChoice()
+{
+  Candidate none = MakeCandidate(NoFace, true, Infinity, false, false);
+  return NonConvexChoice(false, false, false, none, none, none, Infinity);
+}
+
+void NonConvexConsider(inout NonConvexChoice n, Candidate c, vec3 o, vec3 v, float t, float tol)
 {
   float vlen = length(v);
-  bool haveBest = false, haveClosest = false, haveNearest = false;
-  Candidate best, closest, nearest;
-  float closestMiss = Infinity;
-  uint f = entryFace;
-  bool side = entrySide, valid;
-  int phase = 0, visits = 0;
-  Candidate c;
-  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+  if (!n.HaveNearest || c.T < n.Nearest.T)
   {
-    if (!valid)
-    {
-      continue;
-    }
-    if (!haveNearest || c.T < nearest.T)
-    {
-      nearest = c;
-      haveNearest = true;
-    }
-    float size = FaceSize(c.Face);
-    if (c.T < t - tol - FL_NON_CONVEX_BEHIND * size / vlen)
-    {
-      continue;
-    }
-    float miss = Miss(c, o + max(t, c.T) * v) / max(size, 1e-30);
-    bool holds = miss <= FL_POLYGON_MISS + tol * vlen / max(size, 1e-30);
-    if (holds && c.T >= t - tol && (!haveBest || c.T < best.T))
-    {
-      best = c;
-      haveBest = true;
-    }
-    if (!haveClosest || miss < closestMiss || (miss == closestMiss && c.T < closest.T))
-    {
-      closest = c;
-      closestMiss = miss;
-      haveClosest = true;
-    }
+    n.Nearest = c;
+    n.HaveNearest = true;
   }
-  exit = haveBest ? best : (haveClosest ? closest : nearest);
+  // The face's size only where it is needed (a loop over its vertices):
+  // behind the ray, or where the polygon misses.
+  float size = -1.0;
+  bool behind = false;
+  if (c.T < t - tol)
+  {
+    size = FaceSize(c.Face);
+    behind = c.T < t - tol - FL_NON_CONVEX_BEHIND * size / vlen;
+  }
+  if (behind)
+  {
+    return;
+  }
+  float miss = Miss(c, o + max(t, c.T) * v);
+  bool holds = true;
+  if (miss != 0.0)
+  {
+    size = max(size < 0.0 ? FaceSize(c.Face) : size, 1e-30);
+    miss /= size;
+    holds = miss <= FL_POLYGON_MISS + tol * vlen / size;
+  }
+  if (holds && c.T >= t - tol && (!n.HaveBest || c.T < n.Best.T))
+  {
+    n.Best = c;
+    n.HaveBest = true;
+  }
+  if (!n.HaveClosest || miss < n.ClosestMiss || (miss == n.ClosestMiss && c.T < n.Closest.T))
+  {
+    n.Closest = c;
+    n.ClosestMiss = miss;
+    n.HaveClosest = true;
+  }
+}
+
+Candidate NonConvexExit(NonConvexChoice n)
+{
+  return n.HaveBest ? n.Best : (n.HaveClosest ? n.Closest : n.Nearest);
 }
 
 float CellValue(uint f, bool front)
@@ -273,35 +328,31 @@ float CrossingScalar(uint f, bool side, bool leaving, vec3 o, vec3 v, float t, f
 }
 
 // Composites the segment [a, b] of the cell entered through (entryFace,
-// entrySide) at t and left at tExit through exitFace.
-void Composite(inout vec4 acc, uint entryFace, bool entrySide, uint exitFace, bool exitSide, vec3 o,
+// entrySide) at t and left at tExit through exit.
+void Composite(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, vec3 o,
   vec3 v, float lenScale, float t, float tExit, float a, float b, float tol,
   inout bool haveEntryScalar, inout float entryScalar)
 {
-  if (uInterpolation == 3)
-  {
-    AddMeanValueSegment(acc, entryFace, entrySide, o, v, a, b, (b - a) * lenScale);
-    return;
-  }
-  float s0, s1;
-  if (uInterpolation == 2)
-  {
-    // The exit scalar of one segment is the entry scalar of the next (the
-    // same face and point): carried over, so that each face's
-    // interpolation runs once per crossing.
-    float fa = haveEntryScalar ? entryScalar
-                               : CrossingScalar(entryFace, entrySide, false, o, v, t, tol);
-    float fb = CrossingScalar(exitFace, exitSide, true, o, v, tExit, tol);
-    entryScalar = fb;
-    haveEntryScalar = true;
-    float span = tExit - t;
-    s0 = span > 0.0 ? mix(fa, fb, (a - t) / span) : fa;
-    s1 = span > 0.0 ? mix(fa, fb, (b - t) / span) : fb;
-  }
-  else
-  {
-    s0 = s1 = CellValue(entryFace, entrySide);
-  }
+#if FL_INTERPOLATION == 3
+  AddMeanValueSegment(acc, entryFace, entrySide, o, v, a, b, (b - a) * lenScale);
+#else
+#if FL_INTERPOLATION == 2
+  // The exit scalar of one segment is the entry scalar of the next (the
+  // same face and point): carried over, so that each face's interpolation
+  // runs once per crossing.
+  float fa = haveEntryScalar ? entryScalar
+                             : CrossingScalar(entryFace, entrySide, false, o, v, t, tol);
+  // A fanned exit found by Exit from t - tol carries its crossing: the
+  // nearest ahead of t - tol, which is the nearest ahead of tExit - tol.
+  float fb = exit.HaveFan ? exit.FanScalar : CrossingScalar(exit.Face, exit.Side, true, o, v, tExit, tol);
+  entryScalar = fb;
+  haveEntryScalar = true;
+  float span = tExit - t;
+  float s0 = span > 0.0 ? mix(fa, fb, (a - t) / span) : fa;
+  float s1 = span > 0.0 ? mix(fa, fb, (b - t) / span) : fb;
+#else
+  float s0 = CellValue(entryFace, entrySide), s1 = s0;
+#endif
   if (s0 == s1)
   {
     Add(acc, Lookup(s0), (b - a) * lenScale); // exact in either mode
@@ -310,14 +361,15 @@ void Composite(inout vec4 acc, uint entryFace, bool entrySide, uint exitFace, bo
   {
     // adds nothing: skip the sampling
   }
-  else if (uPreIntegrated == 1)
-  {
-    AddSegmentPreIntegrated(acc, s0, s1, (b - a) * lenScale);
-  }
   else
   {
+#if FL_PRE_INTEGRATED == 1
+    AddSegmentPreIntegrated(acc, s0, s1, (b - a) * lenScale);
+#else
     AddSegment(acc, s0, s1, (b - a) * lenScale);
+#endif
   }
+#endif
 }
 
 // Whether x lies on the cell's side of each of its planar faces' planes,
@@ -442,18 +494,25 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     // Lines 7-23 of figure 6: the candidates among the cell's faces.
     uint f = entryFace;
     bool side = entrySide, valid;
+    uvec2 links = Links(entryFace);
     int phase = 0, visits = 0, count = 0;
     bool cellFanned = IsFanned(entryFace);
-    Candidate c, nearest = Candidate(NoFace, true, Infinity, false, false);
+    Candidate c, nearest = MakeCandidate(NoFace, true, Infinity, false, false);
     // The nearest candidate and the next nearest: a tie is the second
     // within tol of the first (one pass over the cell, not two).
     float minT = Infinity, secondT = Infinity;
-    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+    bool nonConvex = CellIsNonConvex(entryFace, entrySide);
+    NonConvexChoice choice = NoNonConvexChoice();
+    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
     {
       cellFanned = cellFanned || c.Fanned;
       if (valid)
       {
         ++count;
+        if (nonConvex)
+        {
+          NonConvexConsider(choice, c, o, v, t, tol);
+        }
         if (c.T < minT)
         {
           secondT = minT;
@@ -477,9 +536,9 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     gTieOverBoundary = false;
     if (count > 0)
     {
-      if (CellIsNonConvex(entryFace, entrySide))
+      if (nonConvex)
       {
-        NonConvexExit(entryFace, entrySide, o, v, t, tol, exit);
+        exit = NonConvexExit(choice);
         haveExit = true;
       }
       else
@@ -521,7 +580,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         tEnd = t;
         return true;
       }
-      exit = Candidate(entryFace, entrySide, t, IsFanned(entryFace), false);
+      exit = MakeCandidate(entryFace, entrySide, t, IsFanned(entryFace), false);
     }
     // Never cross a remembered face again at the same t.
     bool remembered = false;
@@ -533,8 +592,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     {
       bool found = false;
       Candidate other;
-      f = entryFace; side = entrySide; phase = 0; visits = 0;
-      while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, phase, visits, c, valid))
+      f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
+      while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
       {
         bool known = false;
         for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
@@ -577,7 +636,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         return false;
       }
       // This cell too is only touched: step back once more.
-      exit = Candidate(backFace, backSide, t, IsFanned(backFace), false);
+      exit = MakeCandidate(backFace, backSide, t, IsFanned(backFace), false);
       bounced = true;
       backFace = NoFace;
     }
@@ -608,6 +667,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       if (++zeroSteps > FL_ZERO_STEP_NUDGE_AFTER)
       {
         tExit += float(FL_ZERO_STEP_NUDGE) * tol;
+        exit.HaveFan = false; // its crossing is behind the moved point
         zeroSteps = 0;
         haveEntryScalar = false; // the next entry point moved
       }
@@ -615,7 +675,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     float a = max(t, tLow), b = min(tExit, tHigh);
     if (b > a)
     {
-      Composite(acc, entryFace, entrySide, exit.Face, exit.Side, o, v, lenScale, t, tExit, a, b, tol,
+      Composite(acc, entryFace, entrySide, exit, o, v, lenScale, t, tExit, a, b, tol,
         haveEntryScalar, entryScalar);
     }
     else

@@ -275,6 +275,18 @@ int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStruct
   const std::size_t ids = g.BrickShift ? g.VertexIds16.size() : g.VertexIds32.size();
   CHECK((g.BrickShift ? g.VertexIds32.empty() : g.VertexIds16.empty() && g.BrickBases.empty()));
   CHECK(ids % 4 == 0 && ids - g.VertexEnd(nf - 1) < 4);
+  // The shader's variant: without fans (non-convex cells) it compiles the
+  // fan tests (the non-convex exit) out, so the flags must say so exactly.
+  bool anyFanned = false, anyNonConvex = false;
+  for (std::size_t f = 0; f < nf; ++f)
+  {
+    anyFanned = anyFanned || (s.Flags[f] & Fanned);
+    anyNonConvex = anyNonConvex || (s.Flags[f] & (FrontCellNonConvex | BackCellNonConvex));
+  }
+  const std::string defines = g.ShaderDefines();
+  CHECK(defines.find(std::string("#define FL_HAS_FANS ") + (anyFanned ? "1" : "0") + "\n") != std::string::npos);
+  CHECK(defines.find(std::string("#define FL_HAS_NON_CONVEX ") + (anyNonConvex ? "1" : "0") + "\n") !=
+    std::string::npos);
   for (std::size_t f = 0; f < nf; ++f)
   {
     CHECK(g.FrontLink(f) == s.FrontLink[f] && g.BackLink(f) == s.BackLink[f] && g.Flags(f) == s.Flags[f]);
