@@ -220,8 +220,8 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   std::vector<std::int64_t> FrontCell, BackCell;
   facelinked::GPUStructure Packed;
   GPUBuffer Planes, Links, VertexOffsets, VertexIds, BrickBases, BVHNodes, BVHFaces;
-  // The layout's variant (FaceLinkedGPULayout.h) and the fragment shader
-  // composed for it, once per upload rather than per frame.
+  // The layout's variant (FaceLinkedGPULayout.h) and its #defines, once per
+  // upload; PrepareRayPass composes the shader from them and the mode's.
   int FaceSize = 0, BrickShift = 0;
   std::string LayoutDefines; // the uploaded layout's variant (GPUStructure::ShaderDefines)
   // Scalars, rebuilt when the array or the geometry changes. They go to the

@@ -80,15 +80,16 @@ bool gCheckFirstSegment = false;
 uint gEndFace = NoFace;
 
 // `links` carries f's link words from one call to the next (start: those
-// of entryFace), so that each face visit fetches them once.
+// of entryFace), so that each face visit fetches them once. One call of
+// Exit serves both kinds of candidate: on llvmpipe a second call site ran
+// its fan test (masked) on every face visit.
 bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
   inout uint f, inout bool side, inout uvec2 links, inout int phase, inout int visits, out Candidate c,
   out bool valid)
 {
   valid = false;
   c = MakeCandidate(NoFace, true, Infinity, false, false);
-  FanCrossing fan;
-  float fanScalar;
+  bool entryFan = false; // the candidate is the fanned entry face (phase 1)
   if (phase == 0)
   {
     ++gLoopIterations;
@@ -99,32 +100,44 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
       phase = 3;
       return false;
     }
-    if (f != entryFace)
+    if (f == entryFace)
     {
-      float s;
-      bool onEdge;
-      valid = Exit(f, links, side, o, v, t - tol, s, onEdge, fan, fanScalar) &&
-        !(LinksBoundary(links) && s <= gSkipBoundaryUntil);
-      c = Candidate(f, side, s, LinksFanned(links), onEdge, fan.Hit, fanScalar);
-      return true;
+      phase = 1;
     }
-    phase = 1;
   }
   if (phase == 1)
   {
+    // f is entryFace again: a later triangle of its fan, if it has one.
     phase = 2;
-    if (LinksFanned(links)) // f is entryFace again
+    if (!LinksFanned(links))
     {
-      float s;
-      bool onEdge;
-      valid = Exit(entryFace, links, entrySide, o, v, t + tol, s, onEdge, fan, fanScalar) && s >= t + tol;
-      // Its crossing is not kept: from t + tol, it need not be the one
-      // CrossingScalar finds from the exit's t - tol.
-      c = MakeCandidate(entryFace, entrySide, s, true, onEdge);
-      return true;
+      return false;
     }
+    entryFan = true;
   }
-  return false;
+  else if (phase != 0)
+  {
+    return false;
+  }
+  float s;
+  bool onEdge;
+  FanCrossing fan;
+  float fanScalar;
+  bool exits = Exit(f, links, entryFan ? entrySide : side, o, v, entryFan ? t + tol : t - tol, s, onEdge,
+    fan, fanScalar);
+  if (entryFan)
+  {
+    valid = exits && s >= t + tol;
+    // Its crossing is not kept: from t + tol, it need not be the one
+    // CrossingScalar finds from the exit's t - tol.
+    c = MakeCandidate(entryFace, entrySide, s, true, onEdge);
+  }
+  else
+  {
+    valid = exits && !(LinksBoundary(links) && s <= gSkipBoundaryUntil);
+    c = Candidate(f, side, s, LinksFanned(links), onEdge, fan.Hit, fanScalar);
+  }
+  return true;
 }
 
 // Distance by which candidate c's polygon misses x (Walker::Miss).
