@@ -127,6 +127,18 @@ def _cached(cache, name, make):
     return scene.read_mesh(path)
 
 
+def _generator(script):
+    """A make(path) that runs Testing/Data/generate/`script` PATH with this
+    facelinked package on PYTHONPATH (the OpenFOAM meshes)."""
+    def make(path):
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(
+            [os.path.dirname(os.path.dirname(facelinked.__file__)), env.get("PYTHONPATH", "")])
+        subprocess.run(["bash", os.path.join(ROOT, "Testing", "Data", "generate", script), path],
+                       check=True, env=env)
+    return make
+
+
 def load_dataset(name, cache):
     """(description, grid, point array, cell array)."""
     import facelinked_meshes as M
@@ -142,23 +154,12 @@ def load_dataset(name, cache):
         return ("voronoi: 3,000 Voronoi polyhedra in a box", _cached(cache, "voronoi3000", make),
                 "wave", "wave_cell")
     if name == "snappy":
-        def make(path):
-            env = dict(os.environ)
-            env["PYTHONPATH"] = os.pathsep.join(
-                [os.path.dirname(os.path.dirname(facelinked.__file__)), env.get("PYTHONPATH", "")])
-            subprocess.run(["bash", os.path.join(ROOT, "Testing", "Data", "generate",
-                                                 "make_snappy_flange.sh"), path], check=True, env=env)
         return ("snappy: OpenFOAM snappyHexMesh flange, hanging nodes",
-                _cached(cache, "snappy_flange", make), "wave", "wave_cell")
+                _cached(cache, "snappy_flange", _generator("make_snappy_flange.sh")), "wave", "wave_cell")
     if name == "squarebend":
-        def make(path):
-            env = dict(os.environ)
-            env["PYTHONPATH"] = os.pathsep.join(
-                [os.path.dirname(os.path.dirname(facelinked.__file__)), env.get("PYTHONPATH", "")])
-            subprocess.run(["bash", os.path.join(ROOT, "Testing", "Data", "generate",
-                                                 "make_squarebend_dual.sh"), path], check=True, env=env)
         return ("squarebend: OpenFOAM polyDualMesh of the squareBend tutorial's blockMesh",
-                _cached(cache, "squarebend_dual", make), "wave", "wave_cell")
+                _cached(cache, "squarebend_dual", _generator("make_squarebend_dual.sh")), "wave",
+                "wave_cell")
     if name == "hex1m":
         g = M.perturbed_hex_block(102, 0.2, seed=1)
         add_wave_field(g)
