@@ -106,6 +106,40 @@ float DistanceOutsidePolygon(uint f, vec3 n, vec3 x)
   return inside ? 0.0 : best;
 }
 
+// DistanceOutsidePolygon (0 where !wantMiss) and FaceSize in one loop over
+// the vertices, for the non-convex exit: on llvmpipe each of the two loops
+// ran at every face visit, masked, whatever the cell.
+float PolygonMissAndSize(uint f, vec3 n, vec3 x, bool wantMiss, out float size)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 U, W;
+  PlaneFrame(n, U, W);
+  vec2 q = vec2(dot(x, U), dot(x, W));
+  bool inside = false;
+  float best = Infinity;
+  size = 0.0;
+  vec3 prev = VertexPoint(e - 1u), p0 = vec3(0.0);
+  vec2 pb = vec2(dot(prev, U), dot(prev, W));
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    vec3 p = VertexPoint(k);
+    p0 = k == b ? p : p0;
+    size = max(size, length(p - p0));
+    vec2 pa = vec2(dot(p, U), dot(p, W));
+    if ((pa.y > q.y) != (pb.y > q.y) && q.x < (pb.x - pa.x) * (q.y - pa.y) / (pb.y - pa.y) + pa.x)
+    {
+      inside = !inside;
+    }
+    vec2 edge = pb - pa;
+    float len2 = dot(edge, edge);
+    float s = len2 > 0.0 ? clamp(dot(q - pa, edge) / len2, 0.0, 1.0) : 0.0;
+    best = min(best, length(pa + s * edge - q));
+    pb = pa;
+  }
+  return !wantMiss || inside ? 0.0 : best;
+}
+
 // Mean value coordinates of x on planar face f applied to the point scalars
 // (stable tan(alpha/2) on both sides of pi/2, as in PolygonGeometry.h).
 float FaceScalar(uint f, vec3 x)

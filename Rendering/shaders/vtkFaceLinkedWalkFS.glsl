@@ -281,24 +281,19 @@ void NonConvexConsider(inout NonConvexChoice n, Candidate c, vec3 o, vec3 v, flo
     n.Nearest = c;
     n.HaveNearest = true;
   }
-  // The face's size only where it is needed (a loop over its vertices):
-  // behind the ray, or where the polygon misses.
-  float size = -1.0;
-  bool behind = false;
-  if (c.T < t - tol)
+  // Miss (a fanned candidate's triangle holds its crossing) and the face's
+  // size from one loop over its vertices.
+  float size;
+  float miss = PolygonMissAndSize(c.Face, texelFetch(uFacePlanes, int(c.Face)).xyz,
+    o + max(t, c.T) * v, !c.Fanned, size);
+  if (c.T < t - tol - FL_NON_CONVEX_BEHIND * size / vlen)
   {
-    size = FaceSize(c.Face);
-    behind = c.T < t - tol - FL_NON_CONVEX_BEHIND * size / vlen;
+    return; // behind the ray by more than warped faces explain
   }
-  if (behind)
-  {
-    return;
-  }
-  float miss = Miss(c, o + max(t, c.T) * v);
   bool holds = true;
   if (miss != 0.0)
   {
-    size = max(size < 0.0 ? FaceSize(c.Face) : size, 1e-30);
+    size = max(size, 1e-30);
     miss /= size;
     holds = miss <= FL_POLYGON_MISS + tol * vlen / size;
   }
@@ -353,11 +348,22 @@ void Composite(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, v
   // The exit scalar of one segment is the entry scalar of the next (the
   // same face and point): carried over, so that each face's interpolation
   // runs once per crossing.
-  float fa = haveEntryScalar ? entryScalar
-                             : CrossingScalar(entryFace, entrySide, false, o, v, t, tol);
-  // A fanned exit found by Exit from t - tol carries its crossing: the
-  // nearest ahead of t - tol, which is the nearest ahead of tExit - tol.
-  float fb = exit.HaveFan ? exit.FanScalar : CrossingScalar(exit.Face, exit.Side, true, o, v, tExit, tol);
+  // A fanned exit found by Exit from t - tol carries its crossing's scalar
+  // (that crossing is the nearest ahead of t - tol, so of tExit - tol too).
+  // The others come from one call site in a loop: on llvmpipe each call
+  // site's fan test and polygon loops ran, masked, at every crossing.
+  float fa = entryScalar, fb = exit.FanScalar;
+  bool needEntry = !haveEntryScalar, needExit = !exit.HaveFan;
+  while (needEntry || needExit)
+  {
+    ++gLoopIterations;
+    float x = CrossingScalar(needEntry ? entryFace : exit.Face, needEntry ? entrySide : exit.Side,
+      !needEntry, o, v, needEntry ? t : tExit, tol);
+    fa = needEntry ? x : fa;
+    fb = needEntry ? fb : x;
+    needExit = needExit && needEntry;
+    needEntry = false;
+  }
   entryScalar = fb;
   haveEntryScalar = true;
   float span = tExit - t;
