@@ -361,7 +361,7 @@ void Composite(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, v
       !needEntry, o, v, needEntry ? t : tExit, tol);
     fa = needEntry ? x : fa;
     fb = needEntry ? fb : x;
-    needExit = needExit && needEntry;
+    needExit = needExit && needEntry; // this turn was the entry's: the exit's may follow
     needEntry = false;
   }
   entryScalar = fb;
