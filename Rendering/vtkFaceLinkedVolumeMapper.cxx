@@ -224,6 +224,8 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   // upload; PrepareRayPass composes the shader from them and the mode's.
   int FaceSize = 0, BrickShift = 0;
   std::string LayoutDefines; // the uploaded layout's variant (GPUStructure::ShaderDefines)
+  // The shader last composed and the #defines it was composed with.
+  std::string FragmentDefines, FragmentSource;
   // Scalars, rebuilt when the array or the geometry changes. They go to the
   // GPU normalised in double, u = (s - ScalarShift) * ScalarScale over the
   // array's finite range, so that float32 keeps their precision however
@@ -910,8 +912,13 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
   // One program per layout variant and mode: a mode change compiles (or
   // takes from VTK's shader cache) another, as vtkOpenGLGPUVolumeRayCastMapper
   // rebuilds its shader when its blend mode changes.
-  const std::string source = FragmentShader(this->LayoutDefines + ModeDefines(mode, preIntegrated));
-  vtkShaderProgram* program = ReadyQuadProgram(rw, source.c_str(), this->VAO,
+  const std::string defines = this->LayoutDefines + ModeDefines(mode, preIntegrated);
+  if (defines != this->FragmentDefines || this->FragmentSource.empty())
+  {
+    this->FragmentSource = FragmentShader(defines);
+    this->FragmentDefines = defines;
+  }
+  vtkShaderProgram* program = ReadyQuadProgram(rw, this->FragmentSource.c_str(), this->VAO,
     this->PreparedProgram, "the face-linked ray-casting shader", error);
   if (!program)
   {

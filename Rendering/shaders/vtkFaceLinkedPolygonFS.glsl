@@ -77,38 +77,9 @@ vec3 InwardNormalNear(uint f, uint k)
 
 // Distance from x to planar face f measured in its plane (normal n): 0 when
 // the projection of x lies inside or on the polygon (even-odd rule), else
-// the distance to the nearest edge.
-float DistanceOutsidePolygon(uint f, vec3 n, vec3 x)
-{
-  uint b = VertexBegin(f), e = VertexEnd(f);
-  vec3 U, W;
-  PlaneFrame(n, U, W);
-  vec2 q = vec2(dot(x, U), dot(x, W));
-  bool inside = false;
-  float best = Infinity;
-  vec3 prev = VertexPoint(e - 1u);
-  vec2 pb = vec2(dot(prev, U), dot(prev, W));
-  for (uint k = b; k < e; ++k)
-  {
-    ++gLoopIterations;
-    vec3 p = VertexPoint(k);
-    vec2 pa = vec2(dot(p, U), dot(p, W));
-    if ((pa.y > q.y) != (pb.y > q.y) && q.x < (pb.x - pa.x) * (q.y - pa.y) / (pb.y - pa.y) + pa.x)
-    {
-      inside = !inside;
-    }
-    vec2 edge = pb - pa;
-    float len2 = dot(edge, edge);
-    float s = len2 > 0.0 ? clamp(dot(q - pa, edge) / len2, 0.0, 1.0) : 0.0;
-    best = min(best, length(pa + s * edge - q));
-    pb = pa;
-  }
-  return inside ? 0.0 : best;
-}
-
-// DistanceOutsidePolygon (0 where !wantMiss) and FaceSize in one loop over
-// the vertices, for the non-convex exit: on llvmpipe each of the two loops
-// ran at every face visit, masked, whatever the cell.
+// the distance to the nearest edge; 0 where !wantMiss. And `size`, FaceSize,
+// from the same loop over the vertices: the non-convex exit needs both, and
+// on llvmpipe two loops ran at every face visit, masked, whatever the cell.
 float PolygonMissAndSize(uint f, vec3 n, vec3 x, bool wantMiss, out float size)
 {
   uint b = VertexBegin(f), e = VertexEnd(f);
@@ -138,6 +109,13 @@ float PolygonMissAndSize(uint f, vec3 n, vec3 x, bool wantMiss, out float size)
     pb = pa;
   }
   return !wantMiss || inside ? 0.0 : best;
+}
+
+// The distance alone (the compiler drops the unused size).
+float DistanceOutsidePolygon(uint f, vec3 n, vec3 x)
+{
+  float size;
+  return PolygonMissAndSize(f, n, x, true, size);
 }
 
 // Mean value coordinates of x on planar face f applied to the point scalars
