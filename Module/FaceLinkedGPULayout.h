@@ -125,8 +125,10 @@ struct GPUBVHNode
 ///   layer 2  reentryT, and within a walk: t, tLow, the run's entry t
 ///   layer 3  prevFace, reentryFace, and within a walk: entry face, back face
 ///   layer 4  crossings, run, back t, entry scalar
+///   layer 5  the boundary face the ray was moved off (Walker::MoveOff;
+///            none: all bits set), three words unused
 /// The stage word: a RayStage in its low 4 bits, the flags below above them.
-inline constexpr int RayStateLayers = 5;
+inline constexpr int RayStateLayers = 6;
 enum RayStage : std::uint32_t
 {
   RayBetweenRuns = 1, ///< suspended before the next entry is looked for

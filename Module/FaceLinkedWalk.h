@@ -46,6 +46,16 @@
 //     plane and the entry test of G's triangles can disagree on its side,
 //     and the watertight entries alone would then lose the rest of the
 //     chord. A run so begun skips boundary exits as a run past the last one.
+//   Re-entry after grazing (MoveOff). A run that leaves the mesh through a
+//     planar boundary face X whose plane it crossed more than Tie before
+//     the current t (the ray runs in X's plane, and rounding put it
+//     outside), where NearReentry finds nothing, makes the ray, from then
+//     on, the one moved off X's plane to its outside by a quarter of the
+//     Tie length (once per ray), and the entries those of the moved ray
+//     after the last one taken. Else a ray along a straight line of
+//     boundary vertices (the flange has such lines) misses its re-entry: the
+//     watertight tests of the faces in whose planes it runs see no area,
+//     and so decide as for a ray on the inside.
 //   Exit of a cell. The candidates are the cell's faces but the one the ray
 //     entered by: a planar face whose plane the ray leaves through (it runs
 //     against the plane's normal towards the cell), at its plane crossing; a
@@ -92,9 +102,15 @@
 //     planes (its midpoint is tested) unless it is shorter than
 //     StepBackSlack of the exit face's size, else that cell is only touched
 //     too, and the ray steps back once more, through the face it entered
-//     that cell by at this t, if any, else it is stuck as below.
+//     that cell by at this t, if any, else it is stuck as below. Where the
+//     cell stepped back into has no exit at all, the two cells only touch
+//     the ray there: on an edge of any boundary face of the mesh
+//     (OnMeshBoundaryEdge, the BVH's faces near the point, within their
+//     EdgeSlack) the ray leaves the mesh there, else it is given up (before,
+//     it stepped back and forth until the crossing bound).
 //   Zero-length steps. The last ZeroStepMemory faces crossed since t last
-//     advanced are not crossed again at the same t, within Tie (the nearest
+//     advanced, and the face by which it advanced (a run's entry face at
+//     its start), are not crossed again at the same t, within Tie (the nearest
 //     other candidate is taken; with none left, the ray is stuck: on an edge
 //     of one of the cell's boundary faces, within twice FanNonPlanarity of
 //     its size plus Tie, it leaves the mesh there, else it is given up);
@@ -556,6 +572,18 @@ public:
       if (EndFace != NoFace && !S.PartsOverlap())
       {
         reentry = { runEnd, NearReentry(EndFace, runEnd) };
+        if (reentry.Face == NoFace && EndGrazing && !Moved)
+        {
+          // Left along a boundary face's plane: from here on the ray is the
+          // one moved off it to its outside, and its entries are the moved
+          // ray's, those after the last one taken.
+          MoveOff(EndFace);
+          const Entry<Real> last = next > 0 ? entries[next - 1] : Entry<Real>{ -std::numeric_limits<Real>::max(), NoFace };
+          entries.clear();
+          FindEntries(S, O, V, entries, Counters);
+          next = static_cast<std::size_t>(std::upper_bound(entries.begin(), entries.end(), last,
+            [](const Entry<Real>& a, const Entry<Real>& b) { return a.T < b.T || (a.T == b.T && a.Face < b.Face); }) - entries.begin());
+        }
       }
     }
     return TraceStatus::Ok;
@@ -616,6 +644,17 @@ public:
     return best;
   }
 
+  /// Moves the ray off boundary face x's plane to its outside, by a
+  /// quarter of the Tie length (see the file comment: a run that left the
+  /// mesh along a boundary face's plane).
+  void MoveOff(FaceId x)
+  {
+    const V3 n(S.PlaneTowards(x, Side::Front)); // towards x's cell
+    O -= Real(0.25) * Tolerance * glm::length(V) * glm::normalize(n);
+    Ray = WatertightRay<Real>(O, V);
+    Moved = true;
+  }
+
   /// One run from a boundary entry; segments clipped to [tLow, tMax].
   TraceStatus Walk(FaceId startFace, Real tStart, Real tLow, Real tMax, Real& tEnd, std::vector<RaySegment>& out)
   {
@@ -623,8 +662,10 @@ public:
     Side entrySide = Side::Front;
     Real t = tStart;
     EndFace = NoFace;
+    EndGrazing = false;
     FaceId zero[ZeroStepMemory];
     std::fill(zero, zero + ZeroStepMemory, NoFace);
+    zero[0] = startFace; // the face t was reached through
     int zeroSteps = 0;
     bool bounced = false; // the last cell had no exit: the ray steps back
     // The face and side by which the previous cell was entered, and when:
@@ -729,6 +770,23 @@ public:
           tEnd = t;
           return TraceStatus::Ok;
         }
+        if (steppedBack)
+        {
+          // The cell stepped back into has no exit either: the two only
+          // touch the ray here, and stepping back again would go on for
+          // ever. On an edge of the mesh's boundary the ray leaves it
+          // there; else it is stuck.
+          if (OnMeshBoundaryEdge(O + t * V))
+          {
+            if (Counters)
+            {
+              ++Counters->LeftAtBoundaryEdge;
+            }
+            tEnd = t;
+            return TraceStatus::Ok;
+          }
+          return TraceStatus::NoExitFace;
+        }
         Candidates.assign(1, { entryFace, entrySide, t, S.IsFanned(entryFace) });
         exit = &Candidates.front();
       }
@@ -804,7 +862,10 @@ public:
       Real tExit = std::max(t, exit->T);
       if (tExit > t + Tolerance)
       {
+        // The face this t is reached through is remembered too: zero-length
+        // steps around the point cannot lead back across it.
         std::fill(zero, zero + ZeroStepMemory, NoFace);
+        zero[0] = exit->Face;
         zeroSteps = 0;
       }
       else
@@ -832,11 +893,15 @@ public:
         out.push_back({ S.Cell(entryFace, entrySide), double(a), double(b), entryFace, exit->Face,
           double(t), double(tExit) });
       }
+      // A planar exit crossed behind t: the ray runs in its plane (or
+      // outside it), on the rounding's side of it.
+      const bool grazing = !exit->Fanned && exit->T < t - Tolerance;
       t = tExit;
       tEnd = tExit;
       if (S.IsBoundary(exit->Face) || tExit >= tMax)
       {
         EndFace = S.IsBoundary(exit->Face) && tExit < tMax ? exit->Face : NoFace;
+        EndGrazing = EndFace != NoFace && grazing;
         return TraceStatus::Ok;
       }
       tieEntered = tieChosen && !bounced && exit->Face == chosen;
@@ -868,6 +933,25 @@ public:
       }
     }
     return false;
+  }
+
+  /// Whether x lies on an edge of any boundary face of the mesh, within
+  /// that face's EdgeSlack (the faces near x from the BVH, whose boxes are
+  /// padded by the largest slack: that of a face as large as the mesh).
+  bool OnMeshBoundaryEdge(const V3& x) const
+  {
+    bool on = false;
+    S.QueryPoint(x, Real(2 * FanNonPlanarity) * Real(S.Diagonal()) + Tolerance * glm::length(V),
+      [&](FaceId g)
+      {
+        Real d;
+        if (!on)
+        {
+          NearestPolygonEdge(S, g, x, d);
+          on = d <= EdgeSlack(g);
+        }
+      });
+    return on;
   }
 
   /// Whether x lies on the cell's side of the plane of each of its planar
@@ -1149,6 +1233,10 @@ private:
   /// The boundary face the last run left the mesh through (NoFace where it
   /// ended otherwise).
   FaceId EndFace = NoFace;
+  /// The last run left through EndFace along its plane (MoveOff).
+  bool EndGrazing = false;
+  /// The ray was moved off a boundary face's plane (once at most).
+  bool Moved = false;
   std::int64_t Crossings = 0;
   std::vector<Candidate<Real>> Candidates;
 };

@@ -125,6 +125,51 @@ uint NearReentry(vec3 o, vec3 v, uint x, float t, float tol)
   return best;
 }
 
+// Whether x lies on an edge of any boundary face, within that face's
+// EdgeSlack (Walker::OnMeshBoundaryEdge): the faces near x from the BVH,
+// each box padded by the slack of a face as large as the mesh.
+bool OnMeshBoundaryEdge(vec3 x, vec3 v, float tol)
+{
+  float slack = 2.0 * FL_FAN_NON_PLANARITY * uDiagonal + tol * length(v);
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0 && !OverBudget())
+  {
+    ++gLoopIterations;
+    int node = stack[--top];
+    vec4 lo = texelFetch(uBVHNodes, 2 * node);
+    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
+    vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal + slack);
+    if (any(lessThan(x, lo.xyz - pad)) || any(greaterThan(x, hi.xyz + pad)))
+    {
+      continue;
+    }
+    int count = int(hi.w), first = int(lo.w);
+    if (count == 0)
+    {
+      if (top + 2 <= 64)
+      {
+        stack[top++] = first;    // right child
+        stack[top++] = node + 1; // left child
+      }
+      continue;
+    }
+    for (int i = first; i < first + count; ++i)
+    {
+      ++gLoopIterations;
+      uint g = texelFetch(uBVHFaces, i).x;
+      float dg;
+      NearestPolygonEdge(g, x, dg);
+      if (dg <= EdgeSlack(g, v, tol))
+      {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
 vec3 InverseDirection(vec3 v)
 {
   return vec3(v.x != 0.0 ? 1.0 / v.x : Infinity, v.y != 0.0 ? 1.0 / v.y : Infinity,

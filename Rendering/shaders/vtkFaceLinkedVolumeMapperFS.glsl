@@ -78,6 +78,8 @@ struct RayState
   bool EntrySide, BackSide, HaveEntryScalar;
   bool EnteredByHint; // the first entry was the rasterized one
   float T, TLow, RunEntryT, BackT, EntryScalar;
+  // The boundary face the ray was moved off (Walker::MoveOff), NoFace if none.
+  uint MovedOff;
 };
 RayState gRay;        // the ray as it goes
 RayState gCheckpoint; // the last state this pass trusts
@@ -140,6 +142,14 @@ layout(location = 1) out uvec4 fragRayState1;
 layout(location = 2) out uvec4 fragRayState2;
 layout(location = 3) out uvec4 fragRayState3;
 layout(location = 4) out uvec4 fragRayState4;
+layout(location = 5) out uvec4 fragRayState5;
+
+// The ray's origin moved off boundary face x's plane to its outside by a
+// quarter of the tie length (Walker::MoveOff).
+vec3 MovedOrigin(vec3 o, vec3 v, uint x, float tol)
+{
+  return o - 0.25 * tol * length(v) * normalize(PlaneTowards(x, true).xyz);
+}
 
 void StoreRayState(RayState s)
 {
@@ -151,6 +161,7 @@ void StoreRayState(RayState s)
   fragRayState2 = floatBitsToUint(vec4(s.ReentryT, s.T, s.TLow, s.RunEntryT));
   fragRayState3 = uvec4(s.PrevFace, s.ReentryFace, s.EntryFace, s.BackFace);
   fragRayState4 = uvec4(uint(s.Crossings), uint(s.Run), floatBitsToUint(vec2(s.BackT, s.EntryScalar)));
+  fragRayState5 = uvec4(s.MovedOff, 0u, 0u, 0u);
 }
 
 RayState LoadRayState()
@@ -161,6 +172,7 @@ RayState LoadRayState()
   uvec4 l2 = texelFetch(uRayStateIn, ivec3(p, 2), 0);
   uvec4 l3 = texelFetch(uRayStateIn, ivec3(p, 3), 0);
   uvec4 l4 = texelFetch(uRayStateIn, ivec3(p, 4), 0);
+  uvec4 l5 = texelFetch(uRayStateIn, ivec3(p, 5), 0);
   RayState s;
   s.Acc = uintBitsToFloat(l0);
   s.Stage = l1.x & FL_RAY_STAGE_MASK;
@@ -184,13 +196,14 @@ RayState LoadRayState()
   s.Run = int(l4.y);
   s.BackT = uintBitsToFloat(l4.z);
   s.EntryScalar = uintBitsToFloat(l4.w);
+  s.MovedOff = l5.x;
   return s;
 }
 
 RayState FreshRay()
 {
   return RayState(vec4(0.0), FL_RAY_BETWEEN_RUNS, 0, -Infinity, -Infinity, -Infinity, 0.0, NoFace,
-    NoFace, 0, 0, NoFace, NoFace, true, true, false, false, 0.0, 0.0, 0.0, 0.0, 0.0);
+    NoFace, 0, 0, NoFace, NoFace, true, true, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, NoFace);
 }
 
 // Rays the walk could not complete are magenta, never silently black;
@@ -261,12 +274,18 @@ void main()
     StoreRayState(gRay);
     return;
   }
+  // The tolerance of the pixel's ray, moved or not (Walker's is fixed at
+  // its construction).
+  float tol = FL_TIE * (uDiagonal + length(o)) / length(v);
+  if (gRay.MovedOff != NoFace)
+  {
+    o = MovedOrigin(o, v, gRay.MovedOff, tol);
+  }
   SetWatertightRay(o, v);
   if (uResume == 0 && uEntryHints == 1 && uPartsOverlap == 0)
   {
     SetEntryHints(o, v, texelFetch(uRayStateIn, ivec3(ivec2(gl_FragCoord.xy), 0), 0).xy);
   }
-  float tol = FL_TIE * (uDiagonal + length(o)) / length(v);
   bool complete = true, stop = false;
   // A ray suspended within a walk goes on in the cell it was about to
   // enter; else the next run begins as on the first pass.
@@ -372,7 +391,15 @@ void main()
     {
       gRay.ReentryFace = NearReentry(o, v, gEndFace, runEnd, tol);
       gRay.ReentryT = runEnd;
-      if (gRay.ReentryFace == NoFace && gEndFace == gFarHint)
+      if (gRay.ReentryFace == NoFace && gEndGrazing && gRay.MovedOff == NoFace)
+      {
+        // Left along a boundary face's plane (Walker::Trace): from here on
+        // the ray is moved off it, and its entries are the moved ray's.
+        gRay.MovedOff = gEndFace;
+        o = MovedOrigin(o, v, gEndFace, tol);
+        SetWatertightRay(o, v);
+      }
+      else if (gRay.ReentryFace == NoFace && gEndFace == gFarHint)
       {
         break; // left through the last boundary face on the ray: no entry after
       }

@@ -78,6 +78,8 @@ bool gCheckFirstSegment = false;
 // The boundary face the last run left the mesh through (NoFace where it
 // ended otherwise: at tHigh, opaque, only touching, on a boundary edge).
 uint gEndFace = NoFace;
+// The last run left through gEndFace along its plane (Walker::EndGrazing).
+bool gEndGrazing = false;
 
 // `links` carries f's link words from one call to the next (start: those
 // of entryFace), so that each face visit fetches them once. One call of
@@ -485,12 +487,15 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   bool entrySide = gRay.EntrySide;
   float t = gRay.T;
   gEndFace = NoFace;
-  // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced.
+  gEndGrazing = false;
+  // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced, and
+  // the face it was reached through (the cell's entry face here).
   uint zero[FL_ZERO_STEP_MEMORY];
   for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
   {
     zero[i] = NoFace;
   }
+  zero[0] = entryFace;
   int zeroSteps = 0;
   bool bounced = false; // the last cell had no exit: the ray steps back
   // This cell was entered by an interior face that won a tie over a
@@ -599,6 +604,18 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         tEnd = t;
         return true;
       }
+      if (steppedBack)
+      {
+        // Stepped back into a cell with no exit either: the two only touch
+        // the ray here. On an edge of the boundary the ray leaves the mesh
+        // there; else it is given up.
+        if (OnMeshBoundaryEdge(o + t * v, v, tol))
+        {
+          tEnd = t;
+          return true;
+        }
+        return false;
+      }
       exit = MakeCandidate(entryFace, entrySide, t, IsFanned(entryFace), false);
     }
     // Never cross a remembered face again at the same t.
@@ -673,6 +690,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       {
         zero[i] = NoFace;
       }
+      zero[0] = exit.Face; // zero steps around the point cannot lead back across it
       zeroSteps = 0;
     }
     else
@@ -701,11 +719,14 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     {
       haveEntryScalar = false;
     }
+    // A planar exit crossed behind t: the ray runs in its plane.
+    bool grazing = !exit.Fanned && exit.T < t - tol;
     t = tExit;
     tEnd = tExit;
     if (IsBoundary(exit.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
     {
       gEndFace = IsBoundary(exit.Face) && tExit < tHigh ? exit.Face : NoFace;
+      gEndGrazing = gEndFace != NoFace && grazing;
       return true;
     }
     gSkipBoundaryUntil = -Infinity; // the first cell only
