@@ -377,9 +377,13 @@ bool CrossPlanarFace(const View& view, const Vec3<Real>& o, const Vec3<Real>& v,
   const WatertightVertex<Real> a{ ray.Transform(view.VertexPoint(b)), view.VertexPointId(b) };
   WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b + 1)), view.VertexPointId(b + 1) };
   int winding = 0;
+  // The range of the vertices' t (z in the ray's frame), see below.
+  Real zLo = std::min(a.P.z, p.P.z), zHi = std::max(a.P.z, p.P.z);
   for (std::int64_t k = b + 1; k + 1 < e; ++k)
   {
     const WatertightVertex<Real> q{ ray.Transform(view.VertexPoint(k + 1)), view.VertexPointId(k + 1) };
+    zLo = std::min(zLo, q.P.z);
+    zHi = std::max(zHi, q.P.z);
     const TriangleHit<Real> h = IntersectTriangle(a, p, q);
     if (counters)
     {
@@ -402,6 +406,17 @@ bool CrossPlanarFace(const View& view, const Vec3<Real>& o, const Vec3<Real>& v,
     return false;
   }
   t = (pl.w - glm::dot(Vec3<Real>(pl), o)) / denom;
+  // A ray in the face's plane within Tie (along a boundary edge) that
+  // rounding put inside its triangles has a plane crossing anywhere along
+  // it: there the crossing is kept within the range of the vertices' t,
+  // where a point of the polygon lies. Only there: clamping every crossing
+  // gave a squareBend ray through a boundary edge, at a steep angle, an
+  // entry it has not (test_rays_through_boundary_edges; the cause was not
+  // found).
+  if (std::abs(denom) < WalkTolerances<Real>::Tie * glm::length(Vec3<Real>(pl)) * glm::length(v))
+  {
+    t = std::min(std::max(t, zLo), zHi);
+  }
   return true;
 }
 

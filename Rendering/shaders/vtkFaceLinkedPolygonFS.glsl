@@ -381,11 +381,14 @@ bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
   vec3 p = WatertightTransform(VertexPoint(b + 1u));
   int ip = int(VertexPointId(b + 1u));
   int winding = 0;
+  float zLo = min(a.z, p.z), zHi = max(a.z, p.z); // the vertices' t range
   for (uint k = b + 1u; k + 1u < e; ++k)
   {
     ++gLoopIterations;
     vec3 q = WatertightTransform(VertexPoint(k + 1u));
     int iq = int(VertexPointId(k + 1u));
+    zLo = min(zLo, q.z);
+    zHi = max(zHi, q.z);
     float u = EdgeFunction(p, ip, q, iq);
     float v = EdgeFunction(q, iq, a, ia);
     float w = EdgeFunction(a, ia, p, ip);
@@ -406,6 +409,12 @@ bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
     return false;
   }
   t = (pl.w - dot(pl.xyz, origin)) / denom;
+  // In the face's plane within the tie tolerance: within the range of the
+  // vertices' t (walk::CrossPlanarFace says why).
+  if (abs(denom) < FL_TIE * length(pl.xyz) * length(dir))
+  {
+    t = clamp(t, zLo, zHi);
+  }
   return true;
 }
 
