@@ -106,11 +106,14 @@
 //     cell stepped back into has no exit at all, the two cells only touch
 //     the ray there: on an edge of any boundary face of the mesh
 //     (OnMeshBoundaryEdge, the BVH's faces near the point, within their
-//     EdgeSlack) the ray leaves the mesh there, else it is given up (before,
-//     it stepped back and forth until the crossing bound).
+//     EdgeSlack) the ray leaves the mesh there (before, it stepped back and
+//     forth, in double until the crossing bound); elsewhere it steps back,
+//     and the zero-step nudges below move it on.
 //   Zero-length steps. The last ZeroStepMemory faces crossed since t last
-//     advanced, and the face by which it advanced (a run's entry face at
-//     its start), are not crossed again at the same t, within Tie (the nearest
+//     advanced are not crossed again at the same t, within Tie, nor the face
+//     by which it advanced (a run's entry face at its start) while another
+//     candidate is left: a cycle of zero-length steps around an edge came
+//     back across it (the nearest
 //     other candidate is taken; with none left, the ray is stuck: on an edge
 //     of one of the cell's boundary faces, within twice FanNonPlanarity of
 //     its size plus Tie, it leaves the mesh there, else it is given up);
@@ -680,7 +683,7 @@ public:
     EndGrazing = false;
     FaceId zero[ZeroStepMemory];
     std::fill(zero, zero + ZeroStepMemory, NoFace);
-    zero[0] = startFace; // the face t was reached through
+    FaceId arrived = startFace; // the face by which t was last reached
     int zeroSteps = 0;
     bool bounced = false; // the last cell had no exit: the ray steps back
     // The face and side by which the previous cell was entered, and when:
@@ -785,22 +788,19 @@ public:
           tEnd = t;
           return TraceStatus::Ok;
         }
-        if (steppedBack)
+        if (steppedBack && OnMeshBoundaryEdge(O + t * V))
         {
           // The cell stepped back into has no exit either: the two only
-          // touch the ray here, and stepping back again would go on for
-          // ever. On an edge of the mesh's boundary the ray leaves it
-          // there; else it is stuck.
-          if (OnMeshBoundaryEdge(O + t * V))
+          // touch the ray here. On an edge of the mesh's boundary the ray
+          // leaves it there (stepping back and forth, it would move on only
+          // by the zero-step nudges: in double, not before the crossing
+          // bound). Elsewhere the nudges move it on (in float they do).
+          if (Counters)
           {
-            if (Counters)
-            {
-              ++Counters->LeftAtBoundaryEdge;
-            }
-            tEnd = t;
-            return TraceStatus::Ok;
+            ++Counters->LeftAtBoundaryEdge;
           }
-          return TraceStatus::NoExitFace;
+          tEnd = t;
+          return TraceStatus::Ok;
         }
         Candidates.assign(1, { entryFace, entrySide, t, S.IsFanned(entryFace) });
         exit = &Candidates.front();
@@ -808,17 +808,21 @@ public:
       // Zero-length steps can cycle where warped faces leave slivers of
       // space: never cross a remembered face again at the same t (a later
       // crossing of it, through a folded fan, is no cycle).
-      if (!bounce && exit->T <= t + Tolerance &&
-        std::find(zero, zero + ZeroStepMemory, exit->Face) != zero + ZeroStepMemory)
+      const bool remembered = std::find(zero, zero + ZeroStepMemory, exit->Face) != zero + ZeroStepMemory;
+      if (!bounce && exit->T <= t + Tolerance && (remembered || exit->Face == arrived))
       {
         const Candidate<Real>* other = nullptr;
         for (const Candidate<Real>& c : Candidates)
         {
-          if (std::find(zero, zero + ZeroStepMemory, c.Face) == zero + ZeroStepMemory &&
+          if (std::find(zero, zero + ZeroStepMemory, c.Face) == zero + ZeroStepMemory && c.Face != arrived &&
             (other == nullptr || std::max(c.T, t) < std::max(other->T, t)))
           {
             other = &c;
           }
+        }
+        if (other == nullptr && !remembered)
+        {
+          other = exit; // back across the face t was reached by: no other way on
         }
         if (other == nullptr)
         {
@@ -877,11 +881,9 @@ public:
       Real tExit = std::max(t, exit->T);
       if (tExit > t + Tolerance)
       {
-        // The face this t is reached through is remembered too: zero-length
-        // steps around the point cannot lead back across it.
         std::fill(zero, zero + ZeroStepMemory, NoFace);
-        zero[0] = exit->Face;
         zeroSteps = 0;
+        arrived = exit->Face;
       }
       else
       {

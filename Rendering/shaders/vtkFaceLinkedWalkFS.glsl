@@ -489,13 +489,13 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   gEndFace = NoFace;
   gEndGrazing = false;
   // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced, and
-  // the face it was reached through (the cell's entry face here).
+  // the face by which t was last reached (the cell's entry face here).
   uint zero[FL_ZERO_STEP_MEMORY];
   for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
   {
     zero[i] = NoFace;
   }
-  zero[0] = entryFace;
+  uint arrived = entryFace;
   int zeroSteps = 0;
   bool bounced = false; // the last cell had no exit: the ray steps back
   // This cell was entered by an interior face that won a tie over a
@@ -604,17 +604,13 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         tEnd = t;
         return true;
       }
-      if (steppedBack)
+      if (steppedBack && OnMeshBoundaryEdge(o + t * v, v, tol))
       {
         // Stepped back into a cell with no exit either: the two only touch
         // the ray here. On an edge of the boundary the ray leaves the mesh
-        // there; else it is given up.
-        if (OnMeshBoundaryEdge(o + t * v, v, tol))
-        {
-          tEnd = t;
-          return true;
-        }
-        return false;
+        // there (elsewhere the zero-step nudges move it on).
+        tEnd = t;
+        return true;
       }
       exit = MakeCandidate(entryFace, entrySide, t, IsFanned(entryFace), false);
     }
@@ -624,14 +620,15 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     {
       remembered = remembered || zero[i] == exit.Face;
     }
-    if (!bounce && exit.T <= t + tol && remembered)
+    // Nor the face t was reached by, while another candidate is left.
+    if (!bounce && exit.T <= t + tol && (remembered || exit.Face == arrived))
     {
       bool found = false;
       Candidate other;
       f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
       while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
       {
-        bool known = false;
+        bool known = c.Face == arrived;
         for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
         {
           known = known || zero[i] == c.Face;
@@ -641,6 +638,11 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
           other = c;
           found = true;
         }
+      }
+      if (!found && !remembered)
+      {
+        other = exit; // back across the face t was reached by: no other way on
+        found = true;
       }
       if (!found)
       {
@@ -690,7 +692,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       {
         zero[i] = NoFace;
       }
-      zero[0] = exit.Face; // zero steps around the point cannot lead back across it
+      arrived = exit.Face;
       zeroSteps = 0;
     }
     else
