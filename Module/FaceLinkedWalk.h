@@ -110,11 +110,11 @@
 //     forth, in double until the crossing bound); elsewhere it steps back,
 //     and the zero-step nudges below move it on.
 //   Zero-length steps. The last ZeroStepMemory faces crossed since t last
-//     advanced are not crossed again at the same t, within Tie, nor the face
-//     by which it advanced (a run's entry face at its start) while another
-//     candidate is left: a cycle of zero-length steps around an edge came
-//     back across it (the nearest
-//     other candidate is taken; with none left, the ray is stuck: on an edge
+//     advanced are not crossed again at the same t, within Tie, and the
+//     face by which t advanced (a run's entry face at its start) only where
+//     no other candidate is left (a cycle of zero-length steps around an
+//     edge came back across it); the nearest
+//     other candidate is taken (with none left, the ray is stuck: on an edge
 //     of one of the cell's boundary faces, within twice FanNonPlanarity of
 //     its size plus Tie, it leaves the mesh there, else it is given up);
 //     after ZeroStepNudgeAfter zero-length steps

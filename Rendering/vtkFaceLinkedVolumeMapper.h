@@ -258,7 +258,7 @@ public:
    * Resumable passes. A ray that has used LoopIterationsPerPass loop
    * iterations in a pass stops at its next checkpoint (between two cells,
    * or between two runs through the mesh) and goes on from there in the
-   * next pass; its state takes 80 bytes per ray, twice (one set read, one
+   * next pass; its state takes 96 bytes per ray, twice (one set read, one
    * written). 0 (default) means automatic: 24000 under llvmpipe (its
    * driver ends a shader's loops at 65535), unbounded elsewhere (one pass).
    * A finite value on a GPU keeps each pass short, under a driver's
