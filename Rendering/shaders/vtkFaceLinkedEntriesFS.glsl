@@ -53,6 +53,19 @@ float EdgeSlack(uint f, vec3 v, float tol)
   return 2.0 * FL_FAN_NON_PLANARITY * FaceSize(f) + tol * length(v);
 }
 
+// Whether point x lies in BVH node's box padded by slack (and the float
+// boxes' own pad), and the node's children or faces as NodeInterval gives
+// them: the point queries' node test (NearReentry, OnMeshBoundaryEdge).
+bool NodeNearPoint(int node, vec3 x, float slack, out int first, out int count)
+{
+  vec4 lo = texelFetch(uBVHNodes, 2 * node);
+  vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
+  vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal + slack);
+  first = int(lo.w);
+  count = int(hi.w);
+  return !(any(lessThan(x, lo.xyz - pad)) || any(greaterThan(x, hi.xyz + pad)));
+}
+
 // The boundary face through which a run that left the mesh through boundary
 // face x at t re-enters it at once (Walker::NearReentry: a concave boundary
 // edge passed within rounding), NoFace if none; the lowest id among several.
@@ -76,14 +89,11 @@ uint NearReentry(vec3 o, vec3 v, uint x, float t, float tol)
   {
     ++gLoopIterations;
     int node = stack[--top];
-    vec4 lo = texelFetch(uBVHNodes, 2 * node);
-    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
-    vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal + slack);
-    if (any(lessThan(p, lo.xyz - pad)) || any(greaterThan(p, hi.xyz + pad)))
+    int first, count;
+    if (!NodeNearPoint(node, p, slack, first, count))
     {
       continue;
     }
-    int count = int(hi.w), first = int(lo.w);
     if (count == 0)
     {
       if (top + 2 <= 64)
@@ -138,14 +148,11 @@ bool OnMeshBoundaryEdge(vec3 x, vec3 v, float tol)
   {
     ++gLoopIterations;
     int node = stack[--top];
-    vec4 lo = texelFetch(uBVHNodes, 2 * node);
-    vec4 hi = texelFetch(uBVHNodes, 2 * node + 1);
-    vec3 pad = FL_BOX_PAD * (hi.xyz - lo.xyz) + vec3(1e-6 * uDiagonal + slack);
-    if (any(lessThan(x, lo.xyz - pad)) || any(greaterThan(x, hi.xyz + pad)))
+    int first, count;
+    if (!NodeNearPoint(node, x, slack, first, count))
     {
       continue;
     }
-    int count = int(hi.w), first = int(lo.w);
     if (count == 0)
     {
       if (top + 2 <= 64)
