@@ -98,8 +98,12 @@
 //     into the cell it came from (bypassing the rule below), where the face
 //     is then remembered and that cell's next candidate is taken: there
 //     the nearest candidate is the exit even where none holds its
-//     crossing, but a segment to an exit ahead must lie inside the cell's
-//     planes (its midpoint is tested) unless it is shorter than
+//     crossing (unless the point lies on an edge of the mesh's boundary,
+//     OnMeshBoundaryEdge below: a ray along a boundary edge, in the plane
+//     of a face kept planar, crosses that plane far off its polygon; then
+//     that cell has no exit either), but a segment to an exit ahead must
+//     lie inside the cell's planes (its midpoint is tested) unless it is
+//     shorter than
 //     StepBackSlack of the exit face's size, else that cell is only touched
 //     too, and the ray steps back once more, through the face it entered
 //     that cell by at this t, if any, else it is stuck as below. Where the
@@ -116,7 +120,12 @@
 //     edge came back across it); the nearest
 //     other candidate is taken (with none left, the ray is stuck: on an edge
 //     of one of the cell's boundary faces, within twice FanNonPlanarity of
-//     its size plus Tie, it leaves the mesh there, else it is given up);
+//     its size plus Tie, it leaves the mesh there; else it steps back into
+//     the cell before, which may have another way on: through the
+//     face this cell was entered by, or where this cell was itself stepped
+//     back into, through the face the cell before was entered by at this t;
+//     failing that it is given up. Several cells meet at an edge the ray
+//     runs along, and a cycle around it took every way on of one of them);
 //     after ZeroStepNudgeAfter zero-length steps
 //     in a row t moves on by ZeroStepNudge tolerances (a cycle longer than
 //     the memory; FaceLinkedConstants.h says why not sooner).
@@ -809,6 +818,7 @@ public:
       // space: never cross a remembered face again at the same t (a later
       // crossing of it, through a folded fan, is no cycle).
       const bool remembered = std::find(zero, zero + ZeroStepMemory, exit->Face) != zero + ZeroStepMemory;
+      bool retraced = false; // stepped back once more, out of a stuck cell
       if (!bounce && exit->T <= t + Tolerance && (remembered || exit->Face == arrived))
       {
         const Candidate<Real>* other = nullptr;
@@ -839,7 +849,25 @@ public:
             tEnd = t;
             return TraceStatus::Ok;
           }
-          return TraceStatus::NoExitFace;
+          // Cells meet at an edge the ray runs along, and a cycle of zero
+          // steps around it took this cell's every way on: step back into
+          // the cell before, which may have another, through the face this
+          // cell was entered by (where this cell was itself stepped back
+          // into, the one the cell before it was entered by, at this t).
+          const FaceId back = steppedBack ? backFace : entryFace;
+          const Side backSideNow = steppedBack ? backSide : entrySide;
+          if (back == NoFace || S.IsBoundary(back) || (steppedBack && backT < t - Tolerance))
+          {
+            return TraceStatus::NoExitFace;
+          }
+          Candidates.assign(1, { back, backSideNow, t, S.IsFanned(back) });
+          other = &Candidates.front();
+          bounced = true;
+          if (steppedBack)
+          {
+            backFace = NoFace;
+          }
+          retraced = true;
         }
         exit = other;
       }
@@ -847,7 +875,7 @@ public:
       // segment to an exit ahead must lie inside the cell's planes, unless
       // it is within StepBackSlack of the exit face's size (next to a
       // sliver face; its length still belongs to the chord).
-      if (steppedBack && !bounce && exit->T > t + Tolerance &&
+      if (steppedBack && !bounce && !retraced && exit->T > t + Tolerance &&
         exit->T - t > Real(Tol::StepBackSlack) * FaceSize<Real>(S, exit->Face) / glm::length(V) &&
         !InsidePlanes(entryFace, entrySide, O + Real(0.5) * (t + exit->T) * V))
       {
@@ -872,7 +900,7 @@ public:
         bounced = true;
         backFace = NoFace;
       }
-      else if (!bounce)
+      else if (!bounce && !retraced)
       {
         backFace = entryFace;
         backSide = entrySide;
@@ -1121,7 +1149,11 @@ public:
           holder = &c;
         }
       }
-      return holder != nullptr ? holder : stepBack ? nearest : nullptr;
+      // Stepped back into the cell, the nearest candidate is the exit,
+      // unless the ray lies on an edge of the mesh's boundary: then it only
+      // touches this cell too (it runs along the edge, in the plane of a
+      // face kept planar), and the run ends there (Walk).
+      return holder != nullptr ? holder : stepBack && !OnMeshBoundaryEdge(O + t * V) ? nearest : nullptr;
     }
     // Ties: the polygon that holds its crossing (coplanar faces at a hanging
     // node); among those that all hold it (a shared edge), an interior face:

@@ -222,9 +222,10 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
       }
     }
     // Came back into this cell from one it only touched: inside, so the
-    // nearest candidate (else it would step back and forth).
+    // nearest candidate (else it would step back and forth), unless the ray
+    // lies on an edge of the boundary: then it only touches this cell too.
     exit = found ? exit : nearest;
-    return found || stepBack;
+    return found || (stepBack && !OnMeshBoundaryEdge(o + t * v, v, tol));
   }
   // Ties: the polygon that holds its crossing, then an interior face, then
   // the nearest; failing all, the one that misses least.
@@ -616,6 +617,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     }
     // Never cross a remembered face again at the same t.
     bool remembered = false;
+    bool retraced = false; // stepped back once more, out of a stuck cell
     for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
     {
       remembered = remembered || zero[i] == exit.Face;
@@ -647,20 +649,32 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       if (!found)
       {
         // Stuck at a point: on an edge of the boundary the ray leaves the
-        // mesh there, else it is given up.
+        // mesh there.
         if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
         {
           tEnd = t;
           return true;
         }
-        return false;
+        // Else step back into the cell before, which may have another way
+        // on: through the face this cell was entered by, or where it was
+        // itself stepped back into, the one the cell before was entered by.
+        uint back = steppedBack ? backFace : entryFace;
+        bool backSideNow = steppedBack ? backSide : entrySide;
+        if (back == NoFace || IsBoundary(back) || (steppedBack && backT < t - tol))
+        {
+          return false;
+        }
+        other = MakeCandidate(back, backSideNow, t, IsFanned(back), false);
+        bounced = true;
+        backFace = steppedBack ? NoFace : backFace;
+        retraced = true;
       }
       exit = other;
     }
     // Stepped back into a cell that the ray, too, may only touch here: a
     // segment to an exit ahead must lie inside the cell's planes, unless it
     // is within FL_STEP_BACK_SLACK of the exit face's size.
-    if (steppedBack && !bounce && exit.T > t + tol &&
+    if (steppedBack && !bounce && !retraced && exit.T > t + tol &&
       exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
       !InsidePlanes(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, tol * length(v)))
     {
@@ -678,7 +692,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       bounced = true;
       backFace = NoFace;
     }
-    else if (!bounce)
+    else if (!bounce && !retraced)
     {
       backFace = entryFace;
       backSide = entrySide;
