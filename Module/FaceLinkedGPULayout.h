@@ -125,8 +125,8 @@ struct GPUBVHNode
 ///   layer 2  reentryT, and within a walk: t, tLow, the run's entry t
 ///   layer 3  prevFace, reentryFace, and within a walk: entry face, back face
 ///   layer 4  crossings, run, back t, entry scalar
-///   layer 5  the boundary face the ray was moved off (Walker::MoveOff;
-///            none: all bits set), three words unused
+///   layer 5  whether the ray was moved off the boundary (1, else 0;
+///            Walker::MoveBy), and the offset of its origin (x, y, z)
 /// The stage word: a RayStage in its low 4 bits, the flags below above them.
 inline constexpr int RayStateLayers = 6;
 enum RayStage : std::uint32_t

@@ -55,7 +55,15 @@
 //     after the last one taken. Else a ray along a straight line of
 //     boundary vertices (the flange has such lines) misses its re-entry: the
 //     watertight tests of the faces in whose planes it runs see no area,
-//     and so decide as for a ray on the inside.
+//     and so decide as for a ray on the inside. The same, once per ray,
+//     where a run ends at an edge of the boundary without leaving through a
+//     boundary face (a cell with no exit, or stuck, there: LeftAtBoundaryEdge
+//     below): the ray is moved off the boundary there, along the sum of the
+//     unit outward normals of the boundary faces with the point on an edge
+//     (OnMeshBoundaryEdge). Else a ray along a line of boundary vertices
+//     that leaves the mesh at one of them, where the mesh goes on, finds no
+//     entry there (the entry tests of the faces at a vertex it passes
+//     exactly are degenerate) and loses the rest of its chord.
 //   Exit of a cell. The candidates are the cell's faces but the one the ray
 //     entered by: a planar face whose plane the ray leaves through (it runs
 //     against the plane's normal towards the cell), at its plane crossing; a
@@ -596,20 +604,26 @@ public:
       {
         break;
       }
+      if (EndFace == NoFace && EndAtEdge && !Moved && !S.PartsOverlap())
+      {
+        // Left at an edge of the boundary, inside no boundary face: from
+        // here on the ray is the one moved off the boundary there.
+        V3 outward;
+        if (OnMeshBoundaryEdge(O + runEnd * V, &outward) && glm::length(outward) > Real(0))
+        {
+          MoveBy(outward);
+          RefindEntries(entries, next);
+        }
+      }
       if (EndFace != NoFace && !S.PartsOverlap())
       {
         reentry = { runEnd, NearReentry(EndFace, runEnd) };
         if (reentry.Face == NoFace && EndGrazing && !Moved)
         {
           // Left along a boundary face's plane: from here on the ray is the
-          // one moved off it to its outside, and its entries are the moved
-          // ray's, those after the last one taken.
-          MoveOff(EndFace);
-          const Entry<Real> last = next > 0 ? entries[next - 1] : Entry<Real>{ -std::numeric_limits<Real>::max(), NoFace };
-          entries.clear();
-          FindEntries(S, O, V, entries, Counters);
-          next = static_cast<std::size_t>(std::upper_bound(entries.begin(), entries.end(), last,
-            [](const Entry<Real>& a, const Entry<Real>& b) { return a.T < b.T || (a.T == b.T && a.Face < b.Face); }) - entries.begin());
+          // one moved off it to its outside.
+          MoveBy(-V3(S.PlaneTowards(EndFace, Side::Front))); // against the normal towards its cell
+          RefindEntries(entries, next);
         }
       }
     }
@@ -671,15 +685,25 @@ public:
     return best;
   }
 
-  /// Moves the ray off boundary face x's plane to its outside, by a
-  /// quarter of the Tie length (see the file comment: a run that left the
-  /// mesh along a boundary face's plane).
-  void MoveOff(FaceId x)
+  /// Moves the ray by a quarter of the Tie length along `direction` (off
+  /// the boundary, see the file comment: MoveOff), once per ray.
+  void MoveBy(const V3& direction)
   {
-    const V3 n(S.PlaneTowards(x, Side::Front)); // towards x's cell
-    O -= Real(0.25) * Tolerance * glm::length(V) * glm::normalize(n);
+    O += Real(0.25) * Tolerance * glm::length(V) * glm::normalize(direction);
     Ray = WatertightRay<Real>(O, V);
     Moved = true;
+  }
+
+  /// The moved ray's entries, from the first after entries[next - 1] (the
+  /// last one taken) on.
+  void RefindEntries(std::vector<Entry<Real>>& entries, std::size_t& next) const
+  {
+    const Entry<Real> last = next > 0 ? entries[next - 1] : Entry<Real>{ -std::numeric_limits<Real>::max(), NoFace };
+    entries.clear();
+    FindEntries(S, O, V, entries, Counters);
+    next = static_cast<std::size_t>(std::upper_bound(entries.begin(), entries.end(), last,
+      [](const Entry<Real>& a, const Entry<Real>& b) { return a.T < b.T || (a.T == b.T && a.Face < b.Face); }) -
+      entries.begin());
   }
 
   /// One run from a boundary entry; segments clipped to [tLow, tMax].
@@ -690,6 +714,7 @@ public:
     Real t = tStart;
     EndFace = NoFace;
     EndGrazing = false;
+    EndAtEdge = false;
     FaceId zero[ZeroStepMemory];
     std::fill(zero, zero + ZeroStepMemory, NoFace);
     FaceId arrived = startFace; // the face by which t was last reached
@@ -808,6 +833,7 @@ public:
           {
             ++Counters->LeftAtBoundaryEdge;
           }
+          EndAtEdge = true;
           tEnd = t;
           return TraceStatus::Ok;
         }
@@ -846,6 +872,7 @@ public:
             {
               ++Counters->LeftAtBoundaryEdge;
             }
+            EndAtEdge = true;
             tEnd = t;
             return TraceStatus::Ok;
           }
@@ -885,6 +912,7 @@ public:
           {
             ++Counters->LeftAtBoundaryEdge;
           }
+          EndAtEdge = true;
           tEnd = t;
           return TraceStatus::Ok;
         }
@@ -983,17 +1011,32 @@ public:
   /// Whether x lies on an edge of any boundary face of the mesh, within
   /// that face's EdgeSlack (the faces near x from the BVH, whose boxes are
   /// padded by the largest slack: that of a face as large as the mesh).
-  bool OnMeshBoundaryEdge(const V3& x) const
+  /// With `outward`, all such faces are visited, and it is the sum of their
+  /// unit outward normals near x (a fan's: its triangle at the nearest
+  /// polygon edge), which points off the boundary at a convex edge and at
+  /// a concave one alike.
+  bool OnMeshBoundaryEdge(const V3& x, V3* outward = nullptr) const
   {
     bool on = false;
+    if (outward)
+    {
+      *outward = V3(0);
+    }
     S.QueryPoint(x, Real(2 * FanNonPlanarity) * Real(S.Diagonal()) + Tolerance * glm::length(V),
       [&](FaceId g)
       {
         Real d;
-        if (!on)
+        if (!on || outward)
         {
-          NearestPolygonEdge(S, g, x, d);
-          on = d <= EdgeSlack(g);
+          const std::int64_t k = NearestPolygonEdge(S, g, x, d);
+          if (d <= EdgeSlack(g))
+          {
+            on = true;
+            if (outward)
+            {
+              *outward -= glm::normalize(InwardNormalNear<Real>(S, g, k));
+            }
+          }
         }
       });
     return on;
@@ -1284,6 +1327,9 @@ private:
   FaceId EndFace = NoFace;
   /// The last run left through EndFace along its plane (MoveOff).
   bool EndGrazing = false;
+  /// The last run ended at an edge of the boundary, inside no boundary face
+  /// (MoveOff).
+  bool EndAtEdge = false;
   /// The ray was moved off a boundary face's plane (once at most).
   bool Moved = false;
   std::int64_t Crossings = 0;

@@ -137,9 +137,13 @@ uint NearReentry(vec3 o, vec3 v, uint x, float t, float tol)
 
 // Whether x lies on an edge of any boundary face, within that face's
 // EdgeSlack (Walker::OnMeshBoundaryEdge): the faces near x from the BVH,
-// each box padded by the slack of a face as large as the mesh.
-bool OnMeshBoundaryEdge(vec3 x, vec3 v, float tol)
+// each box padded by the slack of a face as large as the mesh. With
+// `sumOutward`, all such faces are visited, and `outward` is the sum of
+// their unit outward normals near x.
+bool OnMeshBoundaryEdge(vec3 x, vec3 v, float tol, bool sumOutward, out vec3 outward)
 {
+  outward = vec3(0.0);
+  bool on = false;
   float slack = 2.0 * FL_FAN_NON_PLANARITY * uDiagonal + tol * length(v);
   int stack[64];
   int top = 0;
@@ -167,14 +171,25 @@ bool OnMeshBoundaryEdge(vec3 x, vec3 v, float tol)
       ++gLoopIterations;
       uint g = texelFetch(uBVHFaces, i).x;
       float dg;
-      NearestPolygonEdge(g, x, dg);
+      uint kg = NearestPolygonEdge(g, x, dg);
       if (dg <= EdgeSlack(g, v, tol))
       {
-        return true;
+        on = true;
+        if (!sumOutward)
+        {
+          return true;
+        }
+        outward -= normalize(InwardNormalNear(g, kg));
       }
     }
   }
-  return false;
+  return on;
+}
+
+bool OnMeshBoundaryEdge(vec3 x, vec3 v, float tol)
+{
+  vec3 outward;
+  return OnMeshBoundaryEdge(x, v, tol, false, outward);
 }
 
 vec3 InverseDirection(vec3 v)

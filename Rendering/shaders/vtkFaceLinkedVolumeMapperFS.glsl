@@ -78,8 +78,9 @@ struct RayState
   bool EntrySide, BackSide, HaveEntryScalar;
   bool EnteredByHint; // the first entry was the rasterized one
   float T, TLow, RunEntryT, BackT, EntryScalar;
-  // The boundary face the ray was moved off (Walker::MoveOff), NoFace if none.
-  uint MovedOff;
+  // The ray was moved off the boundary (Walker::MoveBy), by MoveOffset.
+  bool Moved;
+  vec3 MoveOffset;
 };
 RayState gRay;        // the ray as it goes
 RayState gCheckpoint; // the last state this pass trusts
@@ -144,11 +145,11 @@ layout(location = 3) out uvec4 fragRayState3;
 layout(location = 4) out uvec4 fragRayState4;
 layout(location = 5) out uvec4 fragRayState5;
 
-// The ray's origin moved off boundary face x's plane to its outside by a
-// quarter of the tie length (Walker::MoveOff).
-vec3 MovedOrigin(vec3 o, vec3 v, uint x, float tol)
+// What moves the ray's origin off the boundary by a quarter of the tie
+// length along `direction` (Walker::MoveBy).
+vec3 MoveOffset(vec3 v, vec3 direction, float tol)
 {
-  return o - 0.25 * tol * length(v) * normalize(PlaneTowards(x, true).xyz);
+  return 0.25 * tol * length(v) * normalize(direction);
 }
 
 void StoreRayState(RayState s)
@@ -161,7 +162,7 @@ void StoreRayState(RayState s)
   fragRayState2 = floatBitsToUint(vec4(s.ReentryT, s.T, s.TLow, s.RunEntryT));
   fragRayState3 = uvec4(s.PrevFace, s.ReentryFace, s.EntryFace, s.BackFace);
   fragRayState4 = uvec4(uint(s.Crossings), uint(s.Run), floatBitsToUint(vec2(s.BackT, s.EntryScalar)));
-  fragRayState5 = uvec4(s.MovedOff, 0u, 0u, 0u);
+  fragRayState5 = uvec4(s.Moved ? 1u : 0u, floatBitsToUint(s.MoveOffset));
 }
 
 RayState LoadRayState()
@@ -196,14 +197,15 @@ RayState LoadRayState()
   s.Run = int(l4.y);
   s.BackT = uintBitsToFloat(l4.z);
   s.EntryScalar = uintBitsToFloat(l4.w);
-  s.MovedOff = l5.x;
+  s.Moved = l5.x != 0u;
+  s.MoveOffset = uintBitsToFloat(l5.yzw);
   return s;
 }
 
 RayState FreshRay()
 {
   return RayState(vec4(0.0), FL_RAY_BETWEEN_RUNS, 0, -Infinity, -Infinity, -Infinity, 0.0, NoFace,
-    NoFace, 0, 0, NoFace, NoFace, true, true, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, NoFace);
+    NoFace, 0, 0, NoFace, NoFace, true, true, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, false, vec3(0.0));
 }
 
 // Rays the walk could not complete are magenta, never silently black;
@@ -277,9 +279,9 @@ void main()
   // The tolerance of the pixel's ray, moved or not (Walker's is fixed at
   // its construction).
   float tol = FL_TIE * (uDiagonal + length(o)) / length(v);
-  if (gRay.MovedOff != NoFace)
+  if (gRay.Moved)
   {
-    o = MovedOrigin(o, v, gRay.MovedOff, tol);
+    o = o + gRay.MoveOffset;
   }
   SetWatertightRay(o, v);
   if (uResume == 0 && uEntryHints == 1 && uPartsOverlap == 0)
@@ -387,16 +389,29 @@ void main()
     {
       break;
     }
+    vec3 outward;
+    if (gEndFace == NoFace && gEndAtEdge && !gRay.Moved && uPartsOverlap == 0 &&
+      OnMeshBoundaryEdge(o + runEnd * v, v, tol, true, outward) && length(outward) > 0.0)
+    {
+      // Left at an edge of the boundary, inside no boundary face (Walker::
+      // Trace): from here on the ray is moved off the boundary there, and
+      // its entries are the moved ray's.
+      gRay.Moved = true;
+      gRay.MoveOffset = MoveOffset(v, outward, tol);
+      o = o + gRay.MoveOffset;
+      SetWatertightRay(o, v);
+    }
     if (gEndFace != NoFace && uPartsOverlap == 0)
     {
       gRay.ReentryFace = NearReentry(o, v, gEndFace, runEnd, tol);
       gRay.ReentryT = runEnd;
-      if (gRay.ReentryFace == NoFace && gEndGrazing && gRay.MovedOff == NoFace)
+      if (gRay.ReentryFace == NoFace && gEndGrazing && !gRay.Moved)
       {
         // Left along a boundary face's plane (Walker::Trace): from here on
         // the ray is moved off it, and its entries are the moved ray's.
-        gRay.MovedOff = gEndFace;
-        o = MovedOrigin(o, v, gEndFace, tol);
+        gRay.Moved = true;
+        gRay.MoveOffset = MoveOffset(v, -PlaneTowards(gEndFace, true).xyz, tol);
+        o = o + gRay.MoveOffset;
         SetWatertightRay(o, v);
       }
       else if (gRay.ReentryFace == NoFace && gEndFace == gFarHint)

@@ -80,6 +80,9 @@ bool gCheckFirstSegment = false;
 uint gEndFace = NoFace;
 // The last run left through gEndFace along its plane (Walker::EndGrazing).
 bool gEndGrazing = false;
+// The last run ended at an edge of the boundary, inside no boundary face
+// (Walker::EndAtEdge).
+bool gEndAtEdge = false;
 
 // `links` carries f's link words from one call to the next (start: those
 // of entryFace), so that each face visit fetches them once. One call of
@@ -489,6 +492,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   float t = gRay.T;
   gEndFace = NoFace;
   gEndGrazing = false;
+  gEndAtEdge = false;
   // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced, and
   // the face by which t was last reached (the cell's entry face here).
   uint zero[FL_ZERO_STEP_MEMORY];
@@ -610,6 +614,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         // Stepped back into a cell with no exit either: the two only touch
         // the ray here. On an edge of the boundary the ray leaves the mesh
         // there (elsewhere the zero-step nudges move it on).
+        gEndAtEdge = true;
         tEnd = t;
         return true;
       }
@@ -652,6 +657,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         // mesh there.
         if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
         {
+          gEndAtEdge = true;
           tEnd = t;
           return true;
         }
@@ -680,6 +686,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     {
       if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
       {
+        gEndAtEdge = true;
         tEnd = t;
         return true;
       }
