@@ -640,7 +640,11 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         {
           known = known || zero[i] == c.Face;
         }
-        if (valid && !known && (!found || max(c.T, t) < max(other.T, t)))
+        // Beside a fan, a plane ahead only where its polygon holds the
+        // crossing (as ConvexExit's nearest).
+        float miss;
+        if (valid && !known && (!found || max(c.T, t) < max(other.T, t)) &&
+          (!cellFanned || c.Fanned || c.T <= t + tol || Holds(c, o, v, t, tol, miss)))
         {
           other = c;
           found = true;
