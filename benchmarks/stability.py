@@ -283,13 +283,15 @@ COVERAGE_CHORD = 0.005  # of the diagonal: a pixel ray that long through the mes
 # between cells it only touches and is given up). Measured (issue 10,
 # 10,000 rays of each kind per mesh, 2026-12-23): through vertices at most
 # 0.05 % in double and 0.04 % in float failed or were lost, along edges at
-# most 0.17 % and 0.53 % (1.8 % in both before the walk's rules for rays
-# along boundary edges); before fans 0.5 % and 7.7 % (double, flange, 200
-# rays). They are reported, and at most this share of each kind may fail or
-# be lost (the quick run has 400 of each: too few for a bound near the
-# measured share); every other ray must not.
+# most 0.04 % and 0.20 % (0.17 % and 0.53 % after the first round of the
+# walk's rules for rays along boundary edges, 1.8 % in both before it);
+# before fans 0.5 % and 7.7 % (double, flange, 200 rays). They are
+# reported, and at most this share of each kind may fail or be lost (the
+# quick run has 400 of each, of which at most 1 is: too few for a bound near
+# the measured share; 3 % before the second round); every other ray must
+# not.
 DEGENERATE = ("boundary vertex", "boundary edge")
-DEGENERATE_BOUND = 0.03
+DEGENERATE_BOUND = 0.01
 
 
 def backward_miss(oracle, o, d, traced, delta):
