@@ -100,27 +100,25 @@
 //     candidate up to NonConvexBehind of its face's size
 //     behind counts; failing all, the candidate closest to holding its
 //     point.
-//   A cell with no exit. The ray only touches it (a vertex or an edge,
-//     which the exact fans tell apart from its inside): entered from
-//     outside, the run ends there; else the ray steps back at the same t
-//     into the cell it came from (bypassing the rule below), where the face
-//     is then remembered and that cell's next candidate is taken: there
-//     the nearest candidate is the exit even where none holds its
-//     crossing (unless the point lies on an edge of the mesh's boundary,
-//     OnMeshBoundaryEdge below: a ray along a boundary edge, in the plane
-//     of a face kept planar, crosses that plane far off its polygon; then
-//     that cell has no exit either), but a segment to an exit ahead must
-//     lie inside the cell's planes (its midpoint is tested) unless it is
-//     shorter than
-//     StepBackSlack of the exit face's size, else that cell is only touched
-//     too, and the ray steps back once more, through the face it entered
-//     that cell by at this t, if any, else it is stuck as below. Where the
-//     cell stepped back into has no exit at all, the two cells only touch
+//   A cell with no exit. The ray only touches it (a vertex or an edge, which
+//     the exact fans tell apart from its inside): entered from outside, the run
+//     ends there; else the ray steps back at the same t into the cell it came
+//     from (bypassing the rule below), where the face is then remembered and
+//     that cell's next candidate is taken: there the nearest candidate is the
+//     exit even where none holds its crossing (unless the point lies on an edge
+//     of the mesh's boundary, OnMeshBoundaryEdge below: a ray along a boundary
+//     edge, in the plane of a face kept planar, crosses that plane far off its
+//     polygon; then that cell has no exit either), but a segment to an exit
+//     ahead must lie inside the cell's planes (its midpoint is tested) unless it
+//     is shorter than StepBackSlack of the exit face's size, else that cell is
+//     only touched too, and the ray steps back once more, through the face it
+//     entered that cell by at this t, if any, else it is stuck as below. Where
+//     the cell stepped back into has no exit at all, the two cells only touch
 //     the ray there: on an edge of any boundary face of the mesh
 //     (OnMeshBoundaryEdge, the BVH's faces near the point, within their
 //     EdgeSlack) the ray leaves the mesh there (before, it stepped back and
-//     forth, in double until the crossing bound); elsewhere it steps back,
-//     and the zero-step nudges below move it on.
+//     forth, in double until the crossing bound); elsewhere it steps back, and
+//     the zero-step nudges below move it on.
 //   Zero-length steps. The last ZeroStepMemory faces crossed since t last
 //     advanced are not crossed again at the same t, within Tie, and the face by
 //     which t advanced (a run's entry face at its start) only where no other
@@ -1335,7 +1333,7 @@ private:
   /// The last run ended at an edge of the boundary, inside no boundary face
   /// (MoveOff).
   bool EndAtEdge = false;
-  /// The ray was moved off a boundary face's plane (once at most).
+  /// The ray was moved off the boundary (MoveBy; once at most).
   bool Moved = false;
   std::int64_t Crossings = 0;
   std::vector<Candidate<Real>> Candidates;
