@@ -123,18 +123,18 @@
 //     advanced are not crossed again at the same t, within Tie, and the face by
 //     which t advanced (a run's entry face at its start) only where no other
 //     candidate is left (a cycle of zero-length steps around an edge came back
-//     across it); the nearest other candidate is taken, in a cell with a fan a
-//     planar one ahead only where its polygon holds its crossing (with none
-//     left, the ray is stuck: on an edge of one of the cell's boundary faces,
-//     within twice FanNonPlanarity of its size plus Tie, it leaves the mesh
-//     there; else it steps back into the cell before, which may have another way
-//     on: through the face this cell was entered by, or where this cell was
-//     itself stepped back into, through the face the cell before was entered by
-//     at this t; failing that it is given up. Several cells meet at an edge the
-//     ray runs along, and a cycle around it took every way on of one of them);
-//     after ZeroStepNudgeAfter zero-length steps in a row t moves on by
-//     ZeroStepNudge tolerances (a cycle longer than the memory;
-//     FaceLinkedConstants.h says why not sooner).
+//     across it); the nearest other candidate is taken, but in a cell with a fan
+//     not a planar one ahead whose polygon misses its crossing (with none left,
+//     the ray is stuck: on an edge of one of the cell's boundary faces, within
+//     twice FanNonPlanarity of its size plus Tie, it leaves the mesh there; else
+//     it steps back into the cell before, which may have another way on: through
+//     the face this cell was entered by, or where this cell was itself stepped
+//     back into, through the face the cell before was entered by at this t;
+//     failing that it is given up. Several cells meet at an edge the ray runs
+//     along, and a cycle around it took every way on of one of them); after
+//     ZeroStepNudgeAfter zero-length steps in a row t moves on by ZeroStepNudge
+//     tolerances (a cycle longer than the memory; FaceLinkedConstants.h says why
+//     not sooner).
 //   Bounds. At most MaxCrossings cell crossings per ray, at most MaxLoop
 //     faces per cell loop: past either the ray is given up (StepBound), as
 //     is a cell with no candidate (NoExitFace). A ray never hangs.
@@ -848,16 +848,21 @@ public:
         const Candidate<Real>* other = nullptr;
         for (const Candidate<Real>& c : Candidates)
         {
-          // Beside a fan, a plane ahead only where its polygon holds the
-          // crossing (as ConvexExit's nearest): a ray in the plane of a face
-          // kept planar crosses the others' planes far off their polygons.
-          Real miss;
           if (std::find(zero, zero + ZeroStepMemory, c.Face) == zero + ZeroStepMemory && c.Face != arrived &&
-            (other == nullptr || std::max(c.T, t) < std::max(other->T, t)) &&
-            (!cellFanned || c.Fanned || c.T <= t + Tolerance || Holds(c, t, miss)))
+            (other == nullptr || std::max(c.T, t) < std::max(other->T, t)))
           {
             other = &c;
           }
+        }
+        // Beside a fan, a plane ahead is the way on only where its polygon
+        // holds the crossing (as ConvexExit's nearest): a ray in the plane of
+        // a face kept planar crosses the others' planes far off their
+        // polygons. (Tested on the nearest only: on llvmpipe a test per
+        // candidate cost 2 % of the flange's shader instructions.)
+        Real miss;
+        if (other != nullptr && cellFanned && !other->Fanned && other->T > t + Tolerance && !Holds(*other, t, miss))
+        {
+          other = nullptr;
         }
         if (other == nullptr && !remembered)
         {

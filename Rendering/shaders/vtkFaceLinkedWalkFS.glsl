@@ -170,11 +170,15 @@ bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
 bool gTieOverBoundary = false;
 
 // Figure 6's nearest plane with the walk's refinements (Walker::ConvexExit);
-// false where no candidate holds its crossing in a cell with a fan.
+// false where no candidate holds its crossing in a cell with a fan. `forced`:
+// the nearest candidate was taken only because the cell was stepped back
+// into; where the point lies on an edge of the boundary, Walker::ConvexExit
+// has no exit then, which Walk asks with its one point query per crossing.
 bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, Candidate nearest,
-  bool tie, bool cellFanned, bool stepBack, out Candidate exit)
+  bool tie, bool cellFanned, bool stepBack, out Candidate exit, out bool forced)
 {
   exit = nearest;
+  forced = false;
   uint f;
   uvec2 links;
   bool side, valid;
@@ -226,9 +230,11 @@ bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float t
     }
     // Came back into this cell from one it only touched: inside, so the
     // nearest candidate (else it would step back and forth), unless the ray
-    // lies on an edge of the boundary: then it only touches this cell too.
+    // lies on an edge of the boundary: then it only touches this cell too
+    // (Walk tells).
     exit = found ? exit : nearest;
-    return found || (stepBack && !OnMeshBoundaryEdge(o + t * v, v, tol));
+    forced = !found && stepBack;
+    return found || stepBack;
   }
   // Ties: the polygon that holds its crossing, then an interior face, then
   // the nearest; failing all, the one that misses least.
@@ -561,7 +567,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     bool tie = secondT <= minT + tol;
     // Lines 24-34: the exit face.
     Candidate exit;
-    bool haveExit = false;
+    bool haveExit = false, forced = false;
     gTieOverBoundary = false;
     if (count > 0)
     {
@@ -572,9 +578,16 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       }
       else
       {
-        haveExit = ConvexExit(entryFace, entrySide, o, v, t, tol, nearest, tie, cellFanned, steppedBack, exit);
+        haveExit = ConvexExit(entryFace, entrySide, o, v, t, tol, nearest, tie, cellFanned, steppedBack, exit, forced);
       }
     }
+    // Whether the point lies on an edge of the boundary, asked once per
+    // crossing at most: for a cell stepped back into that has no exit, or
+    // took its nearest candidate only for that (then it has none either).
+    // On llvmpipe a second inlined BVH query here cost 4 % of the flange's
+    // shader instructions, though almost no ray takes it.
+    bool onMeshEdge = steppedBack && (!haveExit || forced) && OnMeshBoundaryEdge(o + t * v, v, tol);
+    haveExit = haveExit && !(forced && onMeshEdge);
     uint chosen = haveExit ? exit.Face : NoFace;
     bool tieChosen = gTieOverBoundary;
     // Entered by a tie over a boundary face: a segment outside the cell's
@@ -609,7 +622,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         tEnd = t;
         return true;
       }
-      if (steppedBack && OnMeshBoundaryEdge(o + t * v, v, tol))
+      if (steppedBack && onMeshEdge)
       {
         // Stepped back into a cell with no exit either: the two only touch
         // the ray here. On an edge of the boundary the ray leaves the mesh
@@ -640,15 +653,18 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         {
           known = known || zero[i] == c.Face;
         }
-        // Beside a fan, a plane ahead only where its polygon holds the
-        // crossing (as ConvexExit's nearest).
-        float miss;
-        if (valid && !known && (!found || max(c.T, t) < max(other.T, t)) &&
-          (!cellFanned || c.Fanned || c.T <= t + tol || Holds(c, o, v, t, tol, miss)))
+        if (valid && !known && (!found || max(c.T, t) < max(other.T, t)))
         {
           other = c;
           found = true;
         }
+      }
+      // Beside a fan, a plane ahead only where its polygon holds the
+      // crossing (as ConvexExit's nearest; the nearest only, Walker says why).
+      float miss;
+      if (found && cellFanned && !other.Fanned && other.T > t + tol && !Holds(other, o, v, t, tol, miss))
+      {
+        found = false;
       }
       if (!found && !remembered)
       {
