@@ -857,8 +857,9 @@ public:
         // Beside a fan, a plane ahead is the way on only where its polygon
         // holds the crossing (as ConvexExit's nearest): a ray in the plane of
         // a face kept planar crosses the others' planes far off their
-        // polygons. (Tested on the nearest only: on llvmpipe a test per
-        // candidate cost 2 % of the flange's shader instructions.)
+        // polygons. (Tested on the nearest only, as the shader does: there
+        // a test per candidate cost 0.25 % more of the flange's shader
+        // instructions, docs/gpu.md.)
         Real miss;
         if (other != nullptr && cellFanned && !other->Fanned && other->T > t + Tolerance && !Holds(*other, t, miss))
         {
