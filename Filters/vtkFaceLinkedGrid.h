@@ -105,7 +105,7 @@ public:
    */
   vtkGetMacro(NumberOfOverlappingCells, vtkIdType);
   /**
-   * Faces whose non-planarity exceeds FanNonPlanarity (1e-6 of their size):
+   * Faces whose non-planarity exceeds FanNonPlanarity (1e-10 of their size):
    * the walk crosses them as fans of triangles around their vertex average,
    * watertight (FaceLinkedConstants.h).
    */
