@@ -858,7 +858,7 @@ public:
         // holds the crossing (as ConvexExit's nearest): a ray in the plane of
         // a face kept planar crosses the others' planes far off their
         // polygons. (Tested on the nearest only, as the shader does: there
-        // a test per candidate cost 0.25 % more of the flange's shader
+        // a test per candidate cost 0.1 % more of the flange's shader
         // instructions, docs/gpu.md.)
         Real miss;
         if (other != nullptr && cellFanned && !other->Fanned && other->T > t + Tolerance && !Holds(*other, t, miss))

@@ -2,8 +2,9 @@
 // vtkFaceLinkedWalkFS.glsl: the walk of a ray from cell to cell, rule for
 // rule the walk::Walker of Module/FaceLinkedWalk.h (whose file comment
 // lists the rules), in float, with the same names; the C++ keeps the
-// candidates in a list, the shader walks the cell's faces again for each
-// choice instead. Composites each segment as it goes. Part of
+// candidates in a list, the shader walks the cell's faces a second time
+// instead, once for every choice that looks past the nearest candidate
+// (Search). Composites each segment as it goes. Part of
 // vtkFaceLinkedVolumeMapperFS.glsl.
 
 uniform int uMaxCrossings;  // bound on cell crossings per ray
@@ -145,22 +146,19 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   return true;
 }
 
-// Distance by which candidate c's polygon misses x (Walker::Miss).
-float Miss(Candidate c, vec3 x)
-{
-  return c.Fanned ? 0.0 : DistanceOutsidePolygon(c.Face, texelFetch(uFacePlanes, int(c.Face)).xyz, x);
-}
-
-// Whether c's polygon holds its own crossing (Walker::Holds).
-// The face's size only where the polygon misses: a loop over its vertices.
+// Whether c's polygon holds its own crossing (Walker::Holds). The miss and
+// the face's size come from one loop over its vertices (Miss and FaceSize
+// give the same values from two).
 bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
 {
-  miss = Miss(c, o + max(t, c.T) * v);
+  float size;
+  miss = PolygonMissAndSize(c.Face, texelFetch(uFacePlanes, int(c.Face)).xyz, o + max(t, c.T) * v,
+    !c.Fanned, size);
   if (miss == 0.0)
   {
     return true;
   }
-  float size = max(FaceSize(c.Face), 1e-30);
+  size = max(size, 1e-30);
   miss /= size;
   return miss <= FL_POLYGON_MISS + tol * length(v) / size;
 }
@@ -169,100 +167,133 @@ bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
 // boundary face holding the point too (Walker::TieOverBoundary).
 bool gTieOverBoundary = false;
 
-// Figure 6's nearest plane with the walk's refinements (Walker::ConvexExit);
-// false where no candidate holds its crossing in a cell with a fan. `forced`:
-// the nearest candidate was taken only because the cell was stepped back
-// into; where the point lies on an edge of the boundary, Walker::ConvexExit
-// has no exit then, which Walk asks with its one point query per crossing.
-bool ConvexExit(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, Candidate nearest,
-  bool tie, bool cellFanned, bool stepBack, out Candidate exit, out bool forced)
+// What the walk's second pass over the cell's candidates finds for each
+// rule that looks past the nearest one: Walker::ConvexExit's searches (a
+// clean fan crossing ahead, the nearest polygon that holds its crossing,
+// the tie's choice) and Walk's zero-step way on (the nearest candidate not
+// crossed at this t yet). The C++ keeps the candidates in a list and
+// searches it per rule; here one pass, with one polygon test per
+// candidate, serves them all: on llvmpipe every loop of the shader runs at
+// least once per crossing, for the 8 pixels shaded together, whether any
+// of them needs it or not. A pass per rule (four, with three polygon test
+// sites) cost 16 % of the flange's shader instructions; this one pass, with
+// the two merged call sites below, took 9 % off the total (docs/gpu.md).
+struct SecondPass
+{
+  bool HaveClean, HaveHolder, HaveTie, HaveOther;
+  Candidate Clean, Holder, Tie, Other;
+  bool OtherHolds;
+  // The tie's choice: whether its polygon holds the crossing, whether it is
+  // an interior face, by how much it misses; whether a boundary face holds.
+  bool TieHolds, TieInterior, BoundaryHolds;
+  float TieMiss;
+};
+
+SecondPass NoSecondPass()
+{
+  Candidate none = MakeCandidate(NoFace, true, Infinity, false, false);
+  return SecondPass(false, false, false, false, none, none, none, none, false, false, false, false, Infinity);
+}
+
+SecondPass Search(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, Candidate nearest,
+  uint arrived, uint zero[FL_ZERO_STEP_MEMORY])
+{
+  SecondPass s = NoSecondPass();
+  uint f = entryFace;
+  bool side = entrySide, valid;
+  uvec2 links = Links(entryFace);
+  int phase = 0, visits = 0;
+  Candidate c;
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
+  {
+    float miss;
+    bool holds = Holds(c, o, v, t, tol, miss);
+    // ConvexExit (1): a fan crossed cleanly further on.
+    if (valid && c.Fanned && !c.OnEdge && c.T > t + tol && (!s.HaveClean || c.T < s.Clean.T))
+    {
+      s.Clean = c;
+      s.HaveClean = true;
+    }
+    // ConvexExit (3): the nearest polygon that holds its crossing.
+    if (valid && (!s.HaveHolder || c.T < s.Holder.T) && holds)
+    {
+      s.Holder = c;
+      s.HaveHolder = true;
+    }
+    // ConvexExit (4), ties: the polygon that holds its crossing, then an
+    // interior face, then the nearest; failing all, the one that misses least.
+    if (valid && !(c.T > nearest.T + tol))
+    {
+      bool interior = !IsBoundary(c.Face);
+      s.BoundaryHolds = s.BoundaryHolds || (holds && !interior);
+      bool better = !s.HaveTie || (holds != s.TieHolds ? holds
+          : holds ? (interior != s.TieInterior ? interior : c.T < s.Tie.T)
+                  : (miss != s.TieMiss ? miss < s.TieMiss : c.T < s.Tie.T));
+      if (better)
+      {
+        s.Tie = c;
+        s.HaveTie = true;
+        s.TieHolds = holds;
+        s.TieInterior = interior;
+        s.TieMiss = miss;
+      }
+    }
+    // Walk's zero-step rule: the nearest way on not crossed at this t yet.
+    bool known = c.Face == arrived;
+    for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+    {
+      known = known || zero[i] == c.Face;
+    }
+    if (valid && !known && (!s.HaveOther || max(c.T, t) < max(s.Other.T, t)))
+    {
+      s.Other = c;
+      s.HaveOther = true;
+      s.OtherHolds = holds;
+    }
+  }
+  return s;
+}
+
+// Figure 6's nearest plane with the walk's refinements (Walker::ConvexExit),
+// from the second pass's searches; false where no candidate holds its
+// crossing in a cell with a fan. `forced`: the nearest candidate was taken
+// only because the cell was stepped back into; where the point lies on an
+// edge of the boundary, Walker::ConvexExit has no exit then, which Walk
+// asks with its one point query per crossing.
+bool ConvexExit(float t, float tol, Candidate nearest, bool tie, bool cellFanned, bool stepBack,
+  bool nearestHolds, SecondPass s, out Candidate exit, out bool forced)
 {
   exit = nearest;
   forced = false;
-  uint f;
-  uvec2 links;
-  bool side, valid;
-  int phase, visits;
-  Candidate c;
   // A ray exactly through a vertex or an edge of a fan's triangle may only
   // touch the cell there: a fan crossed cleanly further on is the exit.
-  if (nearest.OnEdge && nearest.T <= t + tol)
+  if (nearest.OnEdge && nearest.T <= t + tol && s.HaveClean)
   {
-    bool found = false;
-    Candidate clean;
-    f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
-    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
-    {
-      if (valid && c.Fanned && !c.OnEdge && c.T > t + tol && (!found || c.T < clean.T))
-      {
-        clean = c;
-        found = true;
-      }
-    }
-    if (found)
-    {
-      exit = clean;
-      return true;
-    }
+    exit = s.Clean;
+    return true;
   }
   if (!tie && (!cellFanned || nearest.Fanned))
   {
     return true; // the common case: one nearest plane
   }
-  float miss;
   if (!tie)
   {
     // Beside a fan a plane can be crossed first outside its polygon: the
     // nearest candidate whose polygon holds its crossing is the exit.
-    if (Holds(nearest, o, v, t, tol, miss))
+    if (nearestHolds)
     {
       return true;
-    }
-    bool found = false;
-    f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
-    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
-    {
-      if (valid && (!found || c.T < exit.T) && Holds(c, o, v, t, tol, miss))
-      {
-        exit = c;
-        found = true;
-      }
     }
     // Came back into this cell from one it only touched: inside, so the
     // nearest candidate (else it would step back and forth), unless the ray
     // lies on an edge of the boundary: then it only touches this cell too
     // (Walk tells).
-    exit = found ? exit : nearest;
-    forced = !found && stepBack;
-    return found || stepBack;
+    exit = s.HaveHolder ? s.Holder : nearest;
+    forced = !s.HaveHolder && stepBack;
+    return s.HaveHolder || stepBack;
   }
-  // Ties: the polygon that holds its crossing, then an interior face, then
-  // the nearest; failing all, the one that misses least.
-  bool found = false, bestHolds = false, bestInterior = false, boundaryHolds = false;
-  float bestMiss = Infinity;
-  f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
-  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
-  {
-    if (!valid || c.T > nearest.T + tol)
-    {
-      continue;
-    }
-    bool holds = Holds(c, o, v, t, tol, miss);
-    bool interior = !IsBoundary(c.Face);
-    boundaryHolds = boundaryHolds || (holds && !interior);
-    bool better = !found || (holds != bestHolds ? holds
-        : holds ? (interior != bestInterior ? interior : c.T < exit.T)
-                : (miss != bestMiss ? miss < bestMiss : c.T < exit.T));
-    if (better)
-    {
-      exit = c;
-      found = true;
-      bestHolds = holds;
-      bestInterior = interior;
-      bestMiss = miss;
-    }
-  }
-  gTieOverBoundary = found && bestHolds && bestInterior && boundaryHolds;
+  exit = s.HaveTie ? s.Tie : nearest;
+  gTieOverBoundary = s.HaveTie && s.TieHolds && s.TieInterior && s.BoundaryHolds;
   return true;
 }
 
@@ -565,6 +596,28 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       return false; // a cell loop longer than the largest cell
     }
     bool tie = secondT <= minT + tol;
+    // The second pass, only where a pixel needs it (a loop that no pixel of
+    // the 8 enters runs once, masked): where ConvexExit looks past the
+    // nearest candidate, or where the exit it would take otherwise (the
+    // nearest, or the non-convex choice) meets the zero-step rule. Else
+    // neither reads it.
+    float miss;
+    bool nearestHolds = nonConvex || tie || !cellFanned || nearest.Fanned || count == 0 ||
+      Holds(nearest, o, v, t, tol, miss);
+    Candidate guess = nonConvex ? NonConvexExit(choice) : nearest;
+    bool guessRemembered = guess.Face == arrived;
+    for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+    {
+      guessRemembered = guessRemembered || zero[i] == guess.Face;
+    }
+    bool needSearch = count > 0 &&
+      ((!nonConvex && ((nearest.OnEdge && nearest.T <= t + tol) || tie || !nearestHolds)) ||
+        (guess.T <= t + tol && guessRemembered));
+    SecondPass second = NoSecondPass();
+    if (needSearch)
+    {
+      second = Search(entryFace, entrySide, o, v, t, tol, nearest, arrived, zero);
+    }
     // Lines 24-34: the exit face.
     Candidate exit;
     bool haveExit = false, forced = false;
@@ -578,14 +631,14 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       }
       else
       {
-        haveExit = ConvexExit(entryFace, entrySide, o, v, t, tol, nearest, tie, cellFanned, steppedBack, exit, forced);
+        haveExit = ConvexExit(t, tol, nearest, tie, cellFanned, steppedBack, nearestHolds, second, exit, forced);
       }
     }
     // Whether the point lies on an edge of the boundary, asked once per
     // crossing at most: for a cell stepped back into that has no exit, or
     // took its nearest candidate only for that (then it has none either).
-    // On llvmpipe a second inlined BVH query here cost 4 % of the flange's
-    // shader instructions, though almost no ray takes it.
+    // On llvmpipe a second inlined BVH query here cost 1.7 % of the
+    // flange's shader instructions, though almost no ray takes it.
     bool onMeshEdge = steppedBack && (!haveExit || forced) && OnMeshBoundaryEdge(o + t * v, v, tol);
     haveExit = haveExit && !(forced && onMeshEdge);
     uint chosen = haveExit ? exit.Face : NoFace;
@@ -605,14 +658,10 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     bool firstChecked = gCheckFirstSegment;
     gCheckFirstSegment = false;
     // A run begun where the last one ended, at an edge: a first segment
-    // outside the cell means the ray only touches the mesh here.
-    if (firstChecked && !bounce && !CellIsNonConvex(entryFace, entrySide) && exit.T > t + tol &&
-      exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
-      !InsidePlanes(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, tol * length(v)))
-    {
-      tEnd = t;
-      return true;
-    }
+    // outside the cell means the ray only touches the mesh here (tested
+    // below, with the stepped-back cell's segment: an exit ahead takes
+    // neither the bounce nor the zero-step rule in between).
+    bool checkFirst = firstChecked && !bounce && !CellIsNonConvex(entryFace, entrySide) && exit.T > t + tol;
     if (bounce)
     {
       // The ray only touches this cell: entered from outside, the run ends;
@@ -640,29 +689,24 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     {
       remembered = remembered || zero[i] == exit.Face;
     }
+    bool zeroStep = !bounce && exit.T <= t + tol && (remembered || exit.Face == arrived);
+    // Whether the point lies on an edge of a boundary face of this cell:
+    // asked by a stuck cell and by a stepped-back cell whose segment leaves
+    // it (never both, with the same arguments), so asked once, where either
+    // may come. Only there: on llvmpipe a loop that no pixel of the 8 needs
+    // runs once, masked, but one that every pixel enters runs in full (asked
+    // at every crossing, it cost 8 % of the flange's shader instructions).
+    bool onBoundaryEdge = (zeroStep || steppedBack) &&
+      OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v));
     // Nor the face t was reached by, while another candidate is left.
-    if (!bounce && exit.T <= t + tol && (remembered || exit.Face == arrived))
+    if (zeroStep)
     {
-      bool found = false;
-      Candidate other;
-      f = entryFace; side = entrySide; links = Links(entryFace); phase = 0; visits = 0;
-      while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
-      {
-        bool known = c.Face == arrived;
-        for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
-        {
-          known = known || zero[i] == c.Face;
-        }
-        if (valid && !known && (!found || max(c.T, t) < max(other.T, t)))
-        {
-          other = c;
-          found = true;
-        }
-      }
+      // The nearest candidate not crossed at this t yet (the second pass).
+      bool found = second.HaveOther;
+      Candidate other = second.Other;
       // Beside a fan, a plane ahead only where its polygon holds the
       // crossing (as ConvexExit's nearest; the nearest only, Walker says why).
-      float miss;
-      if (found && cellFanned && !other.Fanned && other.T > t + tol && !Holds(other, o, v, t, tol, miss))
+      if (found && cellFanned && !other.Fanned && other.T > t + tol && !second.OtherHolds)
       {
         found = false;
       }
@@ -675,7 +719,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       {
         // Stuck at a point: on an edge of the boundary the ray leaves the
         // mesh there.
-        if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
+        if (onBoundaryEdge)
         {
           gEndAtEdge = true;
           tEnd = t;
@@ -699,12 +743,18 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     }
     // Stepped back into a cell that the ray, too, may only touch here: a
     // segment to an exit ahead must lie inside the cell's planes, unless it
-    // is within FL_STEP_BACK_SLACK of the exit face's size.
-    if (steppedBack && !bounce && !retraced && exit.T > t + tol &&
-      exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
+    // is within FL_STEP_BACK_SLACK of the exit face's size. The same test as
+    // a run's checked first segment (above; the two never meet): one site.
+    bool checkBack = steppedBack && !bounce && !retraced && exit.T > t + tol;
+    if ((checkFirst || checkBack) && exit.T - t > FL_STEP_BACK_SLACK * FaceSize(exit.Face) / length(v) &&
       !InsidePlanes(entryFace, entrySide, o + 0.5 * (t + exit.T) * v, tol * length(v)))
     {
-      if (OnBoundaryEdge(entryFace, entrySide, o + t * v, tol * length(v)))
+      if (checkFirst)
+      {
+        tEnd = t;
+        return true;
+      }
+      if (onBoundaryEdge)
       {
         gEndAtEdge = true;
         tEnd = t;
