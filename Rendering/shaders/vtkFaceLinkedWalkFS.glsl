@@ -3,8 +3,8 @@
 // rule the walk::Walker of Module/FaceLinkedWalk.h (whose file comment
 // lists the rules), in float, with the same names; the C++ keeps the
 // candidates in a list, the shader walks the cell's faces a second time
-// instead, once for every choice that looks past the nearest candidate
-// (Search). Composites each segment as it goes. Part of
+// instead, one pass for all the choices that look past the nearest
+// candidate (Search). Composites each segment as it goes. Part of
 // vtkFaceLinkedVolumeMapperFS.glsl.
 
 uniform int uMaxCrossings;  // bound on cell crossings per ray
