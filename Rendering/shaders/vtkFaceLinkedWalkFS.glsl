@@ -189,6 +189,17 @@ struct SecondPass
   float TieMiss;
 };
 
+// Whether face f is among the faces crossed since t last advanced.
+bool InZeroStepMemory(uint f, uint zero[FL_ZERO_STEP_MEMORY])
+{
+  bool found = false;
+  for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+  {
+    found = found || zero[i] == f;
+  }
+  return found;
+}
+
 SecondPass NoSecondPass()
 {
   Candidate none = MakeCandidate(NoFace, true, Infinity, false, false);
@@ -239,11 +250,7 @@ SecondPass Search(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float
       }
     }
     // Walk's zero-step rule: the nearest way on not crossed at this t yet.
-    bool known = c.Face == arrived;
-    for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
-    {
-      known = known || zero[i] == c.Face;
-    }
+    bool known = c.Face == arrived || InZeroStepMemory(c.Face, zero);
     if (valid && !known && (!s.HaveOther || max(c.T, t) < max(s.Other.T, t)))
     {
       s.Other = c;
@@ -601,15 +608,13 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     // nearest candidate, or where the exit it would take otherwise (the
     // nearest, or the non-convex choice) meets the zero-step rule. Else
     // neither reads it.
+    // nearestHolds is read by ConvexExit only beside a fan, where the
+    // nearest candidate is planar and there is no tie.
     float miss;
     bool nearestHolds = nonConvex || tie || !cellFanned || nearest.Fanned || count == 0 ||
       Holds(nearest, o, v, t, tol, miss);
     Candidate guess = nonConvex ? NonConvexExit(choice) : nearest;
-    bool guessRemembered = guess.Face == arrived;
-    for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
-    {
-      guessRemembered = guessRemembered || zero[i] == guess.Face;
-    }
+    bool guessRemembered = guess.Face == arrived || InZeroStepMemory(guess.Face, zero);
     bool needSearch = count > 0 &&
       ((!nonConvex && ((nearest.OnEdge && nearest.T <= t + tol) || tie || !nearestHolds)) ||
         (guess.T <= t + tol && guessRemembered));
@@ -683,12 +688,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       exit = MakeCandidate(entryFace, entrySide, t, IsFanned(entryFace), false);
     }
     // Never cross a remembered face again at the same t.
-    bool remembered = false;
+    bool remembered = InZeroStepMemory(exit.Face, zero);
     bool retraced = false; // stepped back once more, out of a stuck cell
-    for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
-    {
-      remembered = remembered || zero[i] == exit.Face;
-    }
     bool zeroStep = !bounce && exit.T <= t + tol && (remembered || exit.Face == arrived);
     // Whether the point lies on an edge of a boundary face of this cell:
     // asked by a stuck cell and by a stepped-back cell whose segment leaves
