@@ -32,10 +32,13 @@
 // polygon tests (ties, non-convex cells, boundary entry), fans and point
 // scalars; with cell scalars only for the faces that need a polygon test
 // (PackForGPU):
-//   uVertexIds     RGBA16UI or RGBA32UI: reference k is component k % 4 of
-//                  texel k / 4 (four per texel, so that 4 x
-//                  GL_MAX_TEXTURE_BUFFER_SIZE references fit; the list is
-//                  padded to a multiple of 4). 16-bit ids are brick-local,
+//   uVertexIds     R16UI or R32UI: reference k is texel k; where the
+//                  references exceed GL_MAX_TEXTURE_BUFFER_SIZE, the same
+//                  bytes as RGBA16UI or RGBA32UI: reference k is component
+//                  k % 4 of texel k / 4 (the mapper's FL_IDS_PER_TEXEL, 1 or
+//                  4; the list is padded to a multiple of 4). On llvmpipe a
+//                  fetch gathers the whole texel, so one id per texel is
+//                  cheaper where it fits. 16-bit ids are brick-local,
 //                  as the paper's: the references go in bricks of
 //                  2^BrickShift (FL_BRICK_SHIFT), and reference k's point is
 //                  uBrickBases[k >> BrickShift] + its id; one brick (shift

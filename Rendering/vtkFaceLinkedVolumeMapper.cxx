@@ -130,6 +130,19 @@ vtkShaderProgram* ReadyQuadProgram(vtkOpenGLRenderWindow* rw, const char* fs,
 namespace
 {
 
+// Texels a texture buffer may hold: GL_MAX_TEXTURE_BUFFER_SIZE, or `limit`
+// where that is smaller (MaximumTextureBufferTexels).
+std::size_t TexelLimit(int limit)
+{
+  GLint maxTexels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxTexels);
+  if (limit > 0 && limit < maxTexels)
+  {
+    maxTexels = limit;
+  }
+  return static_cast<std::size_t>(maxTexels);
+}
+
 // One texture buffer: a buffer object and the texture that views it.
 struct GPUBuffer
 {
@@ -144,13 +157,8 @@ struct GPUBuffer
     // Components are 4 bytes, or 2 for the 16-bit vertex ids.
     const std::size_t texelBytes = comps * (vtkType == VTK_UNSIGNED_SHORT ? 2 : 4);
     const std::size_t texels = data.empty() ? 1 : data.size() * sizeof(T) / texelBytes;
-    GLint maxTexels = 0;
-    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxTexels);
-    if (limit > 0 && limit < maxTexels)
-    {
-      maxTexels = limit;
-    }
-    if (texels > static_cast<std::size_t>(maxTexels))
+    const std::size_t maxTexels = TexelLimit(limit);
+    if (texels > maxTexels)
     {
       error = std::string("the grid needs ") + std::to_string(texels) + " texels of " + what +
         ", more than GL_MAX_TEXTURE_BUFFER_SIZE (" + std::to_string(maxTexels) +
@@ -222,7 +230,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   GPUBuffer Planes, Links, VertexOffsets, VertexIds, BrickBases, BVHNodes, BVHFaces;
   // The layout's variant (FaceLinkedGPULayout.h) and its #defines, once per
   // upload; PrepareRayPass composes the shader from them and the mode's.
-  int FaceSize = 0, BrickShift = 0;
+  int FaceSize = 0, BrickShift = 0, IdsPerTexel = 1;
   std::string LayoutDefines; // the uploaded layout's variant (GPUStructure::ShaderDefines)
   // The shader last composed and the #defines it was composed with.
   std::string FragmentDefines, FragmentSource;
@@ -456,6 +464,11 @@ int vtkFaceLinkedVolumeMapper::GetVertexIdBits() const
   return in.GridBytes == 0 ? 0 : in.BrickShift > 0 ? 16 : 32;
 }
 
+int vtkFaceLinkedVolumeMapper::GetVertexIdsPerTexel() const
+{
+  return this->Internals->GridBytes == 0 ? 0 : this->Internals->IdsPerTexel;
+}
+
 bool vtkFaceLinkedVolumeMapper::GetImplicitVertexOffsets() const
 {
   return this->Internals->GridBytes != 0 && this->Internals->FaceSize > 0;
@@ -599,13 +612,23 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   this->BrickShift = static_cast<int>(this->Packed.BrickShift);
   const int limit = self->MaximumTextureBufferTexels;
   const facelinked::GPUStructure& g = this->Packed;
+  // One vertex id per texel where they fit, else four (FL_IDS_PER_TEXEL):
+  // the same bytes either way, but on llvmpipe a fetch gathers every
+  // component of the texel for each of the 8 pixels shaded together, and a
+  // fan test fetches an id per vertex (4.2 % of the flange's shader
+  // instructions went to the three components it did not use).
+  const std::size_t references = g.BrickShift ? g.VertexIds16.size() : g.VertexIds32.size();
+  this->IdsPerTexel = references <= TexelLimit(limit) ? 1 : 4;
+  this->LayoutDefines += "#define FL_IDS_PER_TEXEL " + std::to_string(this->IdsPerTexel) + "\n";
+  const int idComps = this->IdsPerTexel;
   const bool ok =
     this->Planes.Upload(rw, g.Planes, 4, VTK_FLOAT, GL_RGBA32F, error, "face planes", limit) &&
     this->Links.Upload(rw, g.Links, 2, VTK_UNSIGNED_INT, GL_RG32UI, error, "face links", limit) &&
     this->VertexOffsets.Upload(rw, g.VertexOffsets, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "vertex offsets", limit) &&
-    (g.BrickShift
-        ? this->VertexIds.Upload(rw, g.VertexIds16, 4, VTK_UNSIGNED_SHORT, GL_RGBA16UI, error, "vertex ids", limit)
-        : this->VertexIds.Upload(rw, g.VertexIds32, 4, VTK_UNSIGNED_INT, GL_RGBA32UI, error, "vertex ids", limit)) &&
+    (g.BrickShift ? this->VertexIds.Upload(rw, g.VertexIds16, idComps, VTK_UNSIGNED_SHORT,
+                      idComps == 1 ? GL_R16UI : GL_RGBA16UI, error, "vertex ids", limit)
+                  : this->VertexIds.Upload(rw, g.VertexIds32, idComps, VTK_UNSIGNED_INT,
+                      idComps == 1 ? GL_R32UI : GL_RGBA32UI, error, "vertex ids", limit)) &&
     this->BrickBases.Upload(rw, g.BrickBases, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "brick bases", limit) &&
     this->BVHNodes.Upload(rw, this->Packed.BVHNodes, 4, VTK_FLOAT, GL_RGBA32F, error, "BVH nodes", limit) &&
     this->BVHFaces.Upload(rw, this->Packed.BVHFaces, 1, VTK_UNSIGNED_INT, GL_R32UI, error, "BVH faces", limit) &&

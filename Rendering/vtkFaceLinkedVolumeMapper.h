@@ -233,11 +233,14 @@ public:
    * How the uploaded grid stores its face-vertex point ids: 16 (brick-local
    * ids, where the point numbering has the locality for them) or 32 bits;
    * and whether its faces' vertex offsets are implicit (every face has the
-   * same number of vertices). 0 / false before an upload.
-   * Module/FaceLinkedGPULayout.h has the layout.
+   * same number of vertices); and how many ids a texel of their texture
+   * buffer holds: 1, or 4 where there are more ids than texels allowed
+   * (GL_MAX_TEXTURE_BUFFER_SIZE, MaximumTextureBufferTexels). 0 / false
+   * before an upload. Module/FaceLinkedGPULayout.h has the layout.
    */
   int GetVertexIdBits() const;
   bool GetImplicitVertexOffsets() const;
+  int GetVertexIdsPerTexel() const;
 
   /**
    * Nodes of the piecewise-linear (colour, extinction) function the last

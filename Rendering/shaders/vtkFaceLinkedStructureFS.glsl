@@ -6,7 +6,7 @@
 
 uniform samplerBuffer uFacePlanes;     // plane (n, d); a fanned face: its fan's centre
 uniform usamplerBuffer uFaceLinks;     // front word, back word: link and flags
-uniform usamplerBuffer uVertexIds;     // four point ids per texel, 16 or 32 bits
+uniform usamplerBuffer uVertexIds;     // point ids, 16 or 32 bits, FL_IDS_PER_TEXEL (1 or 4) per texel
 uniform samplerBuffer uPoints;          // (x, y, z, normalised point scalar)
 // The layout's variants are #defines (GPUStructure::ShaderDefines):
 // FL_FACE_SIZE, the vertices of every face (0: they differ, and offsets are
@@ -14,7 +14,8 @@ uniform samplerBuffer uPoints;          // (x, y, z, normalised point scalar)
 // based at 0; otherwise 16-bit ids in bricks of 2^FL_BRICK_SHIFT), and
 // FL_HAS_FANS and FL_HAS_NON_CONVEX (0: no face of the grid is fanned, no
 // cell non-convex; then the flags read as constants and the compiler drops
-// the fan tests and the non-convex exit).
+// the fan tests and the non-convex exit); and the mapper's FL_IDS_PER_TEXEL
+// (1, or 4 where the ids exceed the texture buffer's texels).
 #if FL_FACE_SIZE == 0
 uniform usamplerBuffer uVertexOffsets; // first vertex reference of each face
 #endif
@@ -81,7 +82,11 @@ uint VertexBegin(uint f) { return texelFetch(uVertexOffsets, int(f)).x; }
 uint VertexEnd(uint f) { return VertexBegin(f + 1u); }
 uint VertexPointId(uint k)
 {
+#if FL_IDS_PER_TEXEL == 1
+  uint id = texelFetch(uVertexIds, int(k)).x;
+#else
   uint id = texelFetch(uVertexIds, int(k >> 2u))[k & 3u];
+#endif
 #if FL_BRICK_SHIFT > 0 && FL_BRICK_SHIFT < 31
   id += texelFetch(uBrickBases, int(k >> uint(FL_BRICK_SHIFT))).x;
 #endif

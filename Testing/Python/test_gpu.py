@@ -481,14 +481,15 @@ def test_errors_are_reported_not_fatal():
 
 def test_vertex_ids_four_per_texel():
     """Hexahedra with point scalars: 4 vertex ids per face, F planes and F
-    link records, no offsets (every face has 4 vertices). Under a texel
-    limit of F the ids fit only four to a texel (as the 194M ids of a
-    16M-cell block fit llvmpipe's 2^27 texels), and the picture is the one
-    without a limit."""
+    link records, no offsets (every face has 4 vertices). Without a limit
+    the ids go one to a texel; under a texel limit of F they fit only four
+    to a texel (as the 194M ids of a 16M-cell block fit llvmpipe's 2^27
+    texels), and the picture is the same to the bit."""
     grid = M.perturbed_hex_block(6, 0.2, seed=4)
     faces = build(grid)[0].GetNumberOfFaces()
     out, prop, ren = default_scene(grid, "pscalar", "point")
-    free, _, _ = scene.gpu_image(out, ren, prop, 48, 48, "pscalar", "point")
+    free, free_mapper, _ = scene.gpu_image(out, ren, prop, 48, 48, "pscalar", "point")
+    assert free_mapper.GetVertexIdsPerTexel() == 1  # where they fit: one
 
     def limited(texels):
         out2, prop2, ren2 = default_scene(M.perturbed_hex_block(6, 0.2, seed=4), "pscalar", "point")
@@ -510,6 +511,7 @@ def test_vertex_ids_four_per_texel():
     assert not mapper.GetLastError(), mapper.GetLastError()
     assert mapper.GetNumberOfIncompleteRays() == 0
     assert mapper.GetImplicitVertexOffsets() and mapper.GetVertexIdBits() == 16
+    assert mapper.GetVertexIdsPerTexel() == 4
     assert np.array_equal(image, free)
     _, mapper, _ = limited(faces - 1)  # the planes no longer fit
     assert "GL_MAX_TEXTURE_BUFFER_SIZE" in mapper.GetLastError()
