@@ -765,6 +765,9 @@ public:
       SkipBoundaryUntil = -std::numeric_limits<Real>::max(); // the first cell only
       // A fan can fold: the ray may leave through a later triangle of the
       // fanned face it entered by (strictly later, so the walk advances).
+      // (The shader skips this test where the last cell's test of the same
+      // fan, from before t, saw no triangle crossed this way: the same
+      // triangles give the same answer, none. Not a rule, a saving.)
       if (S.IsFanned(entryFace))
       {
         Real s;

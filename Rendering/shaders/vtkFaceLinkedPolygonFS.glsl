@@ -226,6 +226,17 @@ struct FanCrossing
   uint Vertex;  // k
 };
 
+// One triangle of a fan as CrossFanAhead sees it: crossed at or after its
+// tFrom along the wanted orientation, or the other way; where; its edge
+// functions (u, v, w) and their sum.
+struct FanTriangleHit
+{
+  bool Along, Back;
+  float T;
+  vec3 Weights;
+  float Det;
+};
+
 // One triangle (centre c, p, q) of a fan: keeps its crossing in `ahead`
 // (nearest at or after tFrom) or `behind` (farthest before it) when the
 // orientation is `direction`. k: the polygon vertex of p.
@@ -306,50 +317,77 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
 // is saved; this is the walk's most frequent loop. `scalar`: FanScalar of
 // the crossing, from the point scalars the loop fetches with the points
 // anyway (the same sum in the same order), so that an exit's scalar needs
-// no second loop over the face.
-FanCrossing CrossFanAhead(uint f, int direction, float tFrom, out float scalar)
+// no second loop over the face. `centre`: the face's plane record, which
+// Exit has fetched. `crossedBack`: whether a triangle is crossed the other
+// way at or after tFrom (what the cell beyond asks of its entry fan, from
+// later on: where none is, it need not test the fan again).
+FanTriangleHit FanTriangleAhead(vec3 c, vec3 p, int ip, vec3 q, int iq, float spokeP, float spokeQ,
+  int direction, float tFrom)
+{
+  float u = EdgeFunction(p, ip, q, iq);
+  float v = -spokeQ; // EdgeFunction(q, iq, c, -1)
+  float w = spokeP;  // EdgeFunction(c, -1, p, ip)
+  bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+  float det = u + v + w;
+  float T = (u * c.z + v * p.z + w * q.z) / det;
+  bool hit = inside && det != 0.0 && T >= tFrom;
+  bool along = (det > 0.0 ? -1 : 1) == direction;
+  return FanTriangleHit(hit && along, hit && !along, T, vec3(u, v, w), det);
+}
+
+FanCrossing CrossFanAhead(uint f, vec3 centre, int direction, float tFrom, out float scalar,
+  out bool crossedBack)
 {
   FanCrossing ahead = FanCrossing(false, false, 0.0, vec3(0.0), 0u);
+  crossedBack = false;
   float det0 = 1.0;
   uint b = VertexBegin(f), e = VertexEnd(f);
-  vec3 c = WatertightTransform(FanCentre(f));
+  vec3 c = WatertightTransform(centre);
   vec4 pb = VertexPointAndScalar(b);
   vec3 p = WatertightTransform(pb.xyz);
   int ip = int(VertexPointId(b));
+  vec3 p0 = p;
+  int ip0 = ip;
   float sum = pb.w, sp = pb.w; // the scalars' sum, vertex k's scalar
   float sk = 0.0, sk1 = 0.0;   // the crossed triangle's vertex scalars
   // EdgeFunction(c, -1, p, ip): the centre's id is below every point's.
   float first = p.x * c.y - p.y * c.x;
   float spokeP = first;
-  for (uint k = b; k < e; ++k)
+  // The triangles (centre, k, k + 1) up to the last vertex, then the one
+  // that closes the fan back to vertex b, outside the loop: it needs no
+  // fetch (on llvmpipe a fetch in the loop ran for it too).
+  for (uint k = b; k + 1u < e; ++k)
   {
     ++gLoopIterations;
-    uint k1 = k + 1u < e ? k + 1u : b;
-    vec4 qs = VertexPointAndScalar(k1);
+    vec4 qs = VertexPointAndScalar(k + 1u);
     vec3 q = WatertightTransform(qs.xyz);
-    int iq = int(VertexPointId(k1));
-    float spokeQ = k + 1u < e ? q.x * c.y - q.y * c.x : first;
-    sum += k + 1u < e ? qs.w : 0.0;
-    float u = EdgeFunction(p, ip, q, iq);
-    float v = -spokeQ; // EdgeFunction(q, iq, c, -1)
-    float w = spokeP;  // EdgeFunction(c, -1, p, ip)
-    bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
-    float det = u + v + w;
-    if (inside && det != 0.0 && (det > 0.0 ? -1 : 1) == direction)
+    int iq = int(VertexPointId(k + 1u));
+    float spokeQ = q.x * c.y - q.y * c.x;
+    sum += qs.w;
+    FanTriangleHit h = FanTriangleAhead(c, p, ip, q, iq, spokeP, spokeQ, direction, tFrom);
+    crossedBack = crossedBack || h.Back;
+    if (h.Along && (!ahead.Hit || h.T < ahead.T))
     {
-      float T = (u * c.z + v * p.z + w * q.z) / det;
-      if (T >= tFrom && (!ahead.Hit || T < ahead.T))
-      {
-        ahead = FanCrossing(true, u == 0.0 || v == 0.0 || w == 0.0, T, vec3(u, v, w), k);
-        det0 = det;
-        sk = sp;
-        sk1 = qs.w;
-      }
+      ahead = FanCrossing(true, h.Weights.x == 0.0 || h.Weights.y == 0.0 || h.Weights.z == 0.0, h.T,
+        h.Weights, k);
+      det0 = h.Det;
+      sk = sp;
+      sk1 = qs.w;
     }
     p = q;
     ip = iq;
     spokeP = spokeQ;
     sp = qs.w;
+  }
+  FanTriangleHit h = FanTriangleAhead(c, p, ip, p0, ip0, spokeP, first, direction, tFrom);
+  crossedBack = crossedBack || h.Back;
+  if (h.Along && (!ahead.Hit || h.T < ahead.T))
+  {
+    ahead = FanCrossing(true, h.Weights.x == 0.0 || h.Weights.y == 0.0 || h.Weights.z == 0.0, h.T,
+      h.Weights, e - 1u);
+    det0 = h.Det;
+    sk = sp;
+    sk1 = pb.w;
   }
   ahead.Weights /= det0;
   float mean = sum / float(e - b);

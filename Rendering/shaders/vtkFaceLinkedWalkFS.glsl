@@ -28,10 +28,14 @@ struct Candidate
   // (CrossingScalar would find the same crossing again).
   bool HaveFan;
   float FanScalar;
+  // A fanned candidate's fan is crossed only the way out of this cell from
+  // its test's tFrom on: the cell beyond, entered through it, has no later
+  // exit through it (NextCandidate).
+  bool OneWay;
 };
 Candidate MakeCandidate(uint f, bool side, float t, bool fanned, bool onEdge)
 {
-  return Candidate(f, side, t, fanned, onEdge, false, 0.0);
+  return Candidate(f, side, t, fanned, onEdge, false, 0.0, false);
 }
 
 // Whether the ray can leave the cell on side `side` of face f, where, and
@@ -39,23 +43,29 @@ Candidate MakeCandidate(uint f, bool side, float t, bool fanned, bool onEdge)
 // links: f's link words. fan: a fanned face's crossing (Hit false where
 // there is none ahead; then Exit is false and s and onEdge are not used)
 // and its point scalar.
+// crossedBack: a fan is crossed the other way too, at or after tFrom.
+// The face's plane record is fetched once for both kinds (a fan's holds
+// its centre): llvmpipe runs both sides.
 bool Exit(uint f, uvec2 links, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool onEdge,
-  out FanCrossing fan, out float fanScalar)
+  out FanCrossing fan, out float fanScalar, out bool crossedBack)
 {
   onEdge = false;
   s = Infinity;
   fan = FanCrossing(false, false, 0.0, vec3(0.0), 0u);
   fanScalar = 0.0;
+  crossedBack = false;
+  vec4 record = texelFetch(uFacePlanes, int(f));
   if (LinksFanned(links))
   {
     // Leaving the cell: against the normal towards it.
     int towardsCell = (LinksWindingAlongNormal(links) ? 1 : -1) * (side ? 1 : -1);
-    fan = CrossFanAhead(f, -towardsCell, tFrom, fanScalar); // a fan only ahead (Walker::Exit says why)
+    // A fan only ahead (Walker::Exit says why).
+    fan = CrossFanAhead(f, record.xyz, -towardsCell, tFrom, fanScalar, crossedBack);
     s = fan.T;
     onEdge = fan.OnEdge;
     return fan.Hit;
   }
-  vec4 pl = PlaneTowards(f, side);
+  vec4 pl = side ? record : -record; // PlaneTowards(f, side)
   float denom = dot(pl.xyz, v);
   if (!(denom < 0.0))
   {
@@ -84,6 +94,14 @@ bool gEndGrazing = false;
 // The last run ended at an edge of the boundary, inside no boundary face
 // (Walker::EndAtEdge).
 bool gEndAtEdge = false;
+// The cell's entry face is a fan that the last cell's test saw crossed only
+// the way into this cell, from before this cell's t on: its later
+// triangles hold no exit (phase 1 below would find none), so its test is
+// not run again. Not a rule: the C++ walk (Walker::Exit's entry fan) runs
+// the test and finds no crossing. On llvmpipe the test ran, masked, in
+// almost every cell of a warped mesh (4.7 % of the flange's shader
+// instructions).
+bool gEntryFanOneWay = false;
 
 // `links` carries f's link words from one call to the next (start: those
 // of entryFace), so that each face visit fetches them once. One call of
@@ -115,7 +133,7 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   {
     // f is entryFace again: a later triangle of its fan, if it has one.
     phase = 2;
-    if (!LinksFanned(links))
+    if (!LinksFanned(links) || gEntryFanOneWay)
     {
       return false;
     }
@@ -126,11 +144,11 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
     return false;
   }
   float s;
-  bool onEdge;
+  bool onEdge, crossedBack;
   FanCrossing fan;
   float fanScalar;
   bool exits = Exit(f, links, entryFan ? entrySide : side, o, v, entryFan ? t + tol : t - tol, s, onEdge,
-    fan, fanScalar);
+    fan, fanScalar, crossedBack);
   if (entryFan)
   {
     valid = exits && s >= t + tol;
@@ -141,7 +159,7 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   else
   {
     valid = exits && !(LinksBoundary(links) && s <= gSkipBoundaryUntil);
-    c = Candidate(f, side, s, LinksFanned(links), onEdge, fan.Hit, fanScalar);
+    c = Candidate(f, side, s, LinksFanned(links), onEdge, fan.Hit, fanScalar, LinksFanned(links) && !crossedBack);
   }
   return true;
 }
@@ -537,6 +555,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   gEndFace = NoFace;
   gEndGrazing = false;
   gEndAtEdge = false;
+  gEntryFanOneWay = false; // a run's first cell, or one resumed: not known
   // The last FL_ZERO_STEP_MEMORY faces crossed since t last advanced, and
   // the face by which t was last reached (the cell's entry face here).
   uint zero[FL_ZERO_STEP_MEMORY];
@@ -828,6 +847,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     // Continue in the cell on the other side of the exit face.
     entryFace = exit.Face;
     entrySide = !exit.Side;
+    // The exit's fan test ran from before this t, and t only grows.
+    gEntryFanOneWay = exit.OneWay;
     if (advanced && !tieEntered)
     {
       gRay.Stage = FL_RAY_IN_WALK;
