@@ -237,6 +237,22 @@ struct FanTriangleHit
   float Det;
 };
 
+// CrossFanAhead's test of the triangle (centre c, p, q), with the spokes'
+// edge functions it shares with its neighbours.
+FanTriangleHit FanTriangleAhead(vec3 c, vec3 p, int ip, vec3 q, int iq, float spokeP, float spokeQ,
+  int direction, float tFrom)
+{
+  float u = EdgeFunction(p, ip, q, iq);
+  float v = -spokeQ; // EdgeFunction(q, iq, c, -1)
+  float w = spokeP;  // EdgeFunction(c, -1, p, ip)
+  bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+  float det = u + v + w;
+  float T = (u * c.z + v * p.z + w * q.z) / det;
+  bool hit = inside && det != 0.0 && T >= tFrom;
+  bool along = (det > 0.0 ? -1 : 1) == direction;
+  return FanTriangleHit(hit && along, hit && !along, T, vec3(u, v, w), det);
+}
+
 // One triangle (centre c, p, q) of a fan: keeps its crossing in `ahead`
 // (nearest at or after tFrom) or `behind` (farthest before it) when the
 // orientation is `direction`. k: the polygon vertex of p.
@@ -317,24 +333,11 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
 // is saved; this is the walk's most frequent loop. `scalar`: FanScalar of
 // the crossing, from the point scalars the loop fetches with the points
 // anyway (the same sum in the same order), so that an exit's scalar needs
-// no second loop over the face. `centre`: the face's plane record, which
-// Exit has fetched. `crossedBack`: whether a triangle is crossed the other
-// way at or after tFrom (what the cell beyond asks of its entry fan, from
-// later on: where none is, it need not test the fan again).
-FanTriangleHit FanTriangleAhead(vec3 c, vec3 p, int ip, vec3 q, int iq, float spokeP, float spokeQ,
-  int direction, float tFrom)
-{
-  float u = EdgeFunction(p, ip, q, iq);
-  float v = -spokeQ; // EdgeFunction(q, iq, c, -1)
-  float w = spokeP;  // EdgeFunction(c, -1, p, ip)
-  bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
-  float det = u + v + w;
-  float T = (u * c.z + v * p.z + w * q.z) / det;
-  bool hit = inside && det != 0.0 && T >= tFrom;
-  bool along = (det > 0.0 ? -1 : 1) == direction;
-  return FanTriangleHit(hit && along, hit && !along, T, vec3(u, v, w), det);
-}
-
+// no second loop over the face. `centre`: the fan's centre, from the
+// plane record Exit has fetched. `crossedBack`: whether a triangle is
+// crossed the other way at or after tFrom (what the cell beyond asks of
+// its entry fan, from later on: where none is, it need not test the fan
+// again).
 FanCrossing CrossFanAhead(uint f, vec3 centre, int direction, float tFrom, out float scalar,
   out bool crossedBack)
 {
