@@ -1,7 +1,8 @@
 //VTK::FaceLinked::Polygon::Dec
 // vtkFaceLinkedPolygonFS.glsl: polygon geometry on the face records: the
-// 2D frame, a face's size, the distance outside a polygon
-// (walk::DistanceOutsidePolygon in Module/FaceLinkedWalk.h), polygon mean
+// 2D frame, a face's size, the distance outside a polygon with its size
+// (walk::DistanceOutsidePolygon and FaceSize in Module/FaceLinkedWalk.h,
+// from one loop: PolygonMissAndSize), polygon mean
 // value coordinates (Module/PolygonGeometry.h), and the watertight fan
 // crossing (Module/Watertight.h, walk::CrossFan). Part of
 // vtkFaceLinkedVolumeMapperFS.glsl.
@@ -109,13 +110,6 @@ float PolygonMissAndSize(uint f, vec3 n, vec3 x, bool wantMiss, out float size)
     pb = pa;
   }
   return !wantMiss || inside ? 0.0 : best;
-}
-
-// The distance alone (the compiler drops the unused size).
-float DistanceOutsidePolygon(uint f, vec3 n, vec3 x)
-{
-  float size;
-  return PolygonMissAndSize(f, n, x, true, size);
 }
 
 // Mean value coordinates of x on planar face f applied to the point scalars
