@@ -27,6 +27,15 @@
 // shader is GLSL 1.50 for OpenGL 3.2).
 #extension GL_ARB_explicit_attrib_location : require
 #extension GL_ARB_shader_bit_encoding : require
+// Whether any pixel of those shaded together needs a thing (the walk's
+// loop of common crossings in Walk); without the extension each pixel
+// decides for itself, with the same pictures.
+#extension GL_ARB_shader_group_vote : enable
+#ifdef GL_ARB_shader_group_vote
+#define FL_ANY_PIXEL(x) anyInvocationARB(x)
+#else
+#define FL_ANY_PIXEL(x) (x)
+#endif
 //VTK::Output::Dec
 
 //VTK::FaceLinked::Constants

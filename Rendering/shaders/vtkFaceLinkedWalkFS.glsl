@@ -4,8 +4,9 @@
 // lists the rules), in float, with the same names; the C++ keeps the
 // candidates in a list, the shader walks the cell's faces a second time
 // instead, one pass for all the choices that look past the nearest
-// candidate (Search). Composites each segment as it goes. Part of
-// vtkFaceLinkedVolumeMapperFS.glsl.
+// candidate (Search), and it takes the common crossing in a loop of its own,
+// without the code of the other rules (Walk says why). Composites each
+// segment as it goes. Part of vtkFaceLinkedVolumeMapperFS.glsl.
 
 uniform int uMaxCrossings;  // bound on cell crossings per ray
 uniform int uPartsOverlap;  // 1: parts of the mesh overlap (walk the union)
@@ -538,6 +539,88 @@ bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
   return false;
 }
 
+// Lines 7-23 of figure 6: one pass over the candidates among the cell's
+// faces, for the nearest, the next nearest's t (a tie is the second within
+// tol of the first), their number and whether the cell has a fan; in a
+// non-convex cell, its choice as the pass goes (NonConvexConsider). Returns
+// NextCandidate's last phase: 3 where the cell loop was longer than the
+// largest cell.
+int ScanCell(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, bool nonConvex,
+  inout NonConvexChoice choice, out Candidate nearest, out float minT, out float secondT, out int count,
+  out bool cellFanned)
+{
+  uint f = entryFace;
+  bool side = entrySide, valid;
+  uvec2 links = Links(entryFace);
+  int phase = 0, visits = 0;
+  count = 0;
+  cellFanned = IsFanned(entryFace);
+  Candidate c;
+  nearest = MakeCandidate(NoFace, true, Infinity, false, false);
+  minT = Infinity;
+  secondT = Infinity;
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
+  {
+    cellFanned = cellFanned || c.Fanned;
+    if (valid)
+    {
+      ++count;
+      if (nonConvex)
+      {
+        NonConvexConsider(choice, c, o, v, t, tol);
+      }
+      if (c.T < minT)
+      {
+        secondT = minT;
+        minT = c.T;
+        nearest = c;
+      }
+      else if (c.T < secondT)
+      {
+        secondT = c.T;
+      }
+    }
+  }
+  return phase;
+}
+
+// The part of the segment [t, tExit] in [tLow, tHigh], composited; the
+// entry scalar carried to the next cell is lost where there is none.
+void CompositeStep(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, vec3 o, vec3 v,
+  float lenScale, float t, float tExit, float tLow, float tHigh, float tol, inout bool haveEntryScalar,
+  inout float entryScalar)
+{
+  float a = max(t, tLow), b = min(tExit, tHigh);
+  if (b > a)
+  {
+    Composite(acc, entryFace, entrySide, exit, o, v, lenScale, t, tExit, a, b, tol, haveEntryScalar,
+      entryScalar);
+  }
+  else
+  {
+    haveEntryScalar = false;
+  }
+}
+
+// The walk's state between two cells, after a step that advanced t, into
+// gRay; true where the ray stops here for this pass (Checkpoint).
+bool WalkCheckpoint(uint entryFace, bool entrySide, float t, uint backFace, bool backSide, float backT,
+  bool haveEntryScalar, float entryScalar, int crossings, vec4 acc)
+{
+  gRay.Stage = FL_RAY_IN_WALK;
+  gRay.EntryFace = entryFace;
+  gRay.EntrySide = entrySide;
+  gRay.T = t;
+  gRay.BackFace = backFace;
+  gRay.BackSide = backSide;
+  gRay.BackT = backT;
+  gRay.HaveEntryScalar = haveEntryScalar;
+  gRay.EntryScalar = entryScalar;
+  gRay.Crossings = crossings;
+  gRay.Acc = acc;
+  return Checkpoint();
+}
+
 // One run from a boundary entry (Walker::Walk); composites the parts in
 // [tLow, tHigh]. Returns false when the ray is given up (pixel marked).
 // It begins in the cell that gRay's walk fields name (a boundary entry, or
@@ -577,46 +660,98 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   float entryScalar = gRay.EntryScalar;
   while (true)
   {
+    // The common crossing first, in a loop of its own, while every pixel
+    // shaded together takes it: entered neither by stepping back nor by a
+    // tie over a boundary face, no first segment to check, and the exit
+    // ahead of t (no zero-length step): a convex cell's one nearest
+    // candidate (no tie) whose polygon holds its crossing where that is
+    // asked, or a non-convex cell's choice. There the general step below
+    // (lines 24-34 and the rules after them) takes that exit and nothing
+    // else. This is not a rule but a schedule: llvmpipe runs every loop and
+    // both sides of every branch for the 8 pixels shaded together (Mesa
+    // 22.3 skips no code whose pixels are all masked off), so that in one
+    // loop the rare rules' code ran at every crossing. Here the group
+    // leaves this loop as soon as one of its pixels needs more
+    // (FL_ANY_PIXEL: GL_ARB_shader_group_vote where the driver has it, else
+    // each pixel on its own), takes the general step once, with the scan
+    // of this loop's last turn, and comes back. The C++ walk is one loop.
+    bool fastStepped = false;
+    // The scan of the cell the ray is in, at its t: the general step uses
+    // that of the loop's last turn, which left the state as it found it.
+    bool nonConvex;
+    NonConvexChoice choice;
+    Candidate nearest;
+    float minT, secondT;
+    int count, phase;
+    bool cellFanned;
+    while (true)
+    {
+      ++gLoopIterations;
+      bool inBudget = crossings < uMaxCrossings && !OverBudget();
+      nonConvex = CellIsNonConvex(entryFace, entrySide);
+      choice = NoNonConvexChoice();
+      phase = ScanCell(entryFace, entrySide, o, v, t, tol, nonConvex, choice, nearest, minT, secondT, count,
+        cellFanned);
+      float miss;
+      bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment;
+      Candidate taken = nearest;
+      if (nonConvex)
+      {
+        taken = NonConvexExit(choice);
+        simple = simple && taken.T > t + tol;
+      }
+      else
+      {
+        simple = simple && nearest.T > t + tol && secondT > minT + tol &&
+          (!cellFanned || nearest.Fanned || Holds(nearest, o, v, t, tol, miss));
+      }
+      if (FL_ANY_PIXEL(!simple))
+      {
+        break;
+      }
+      ++crossings;
+      fastStepped = true;
+      backFace = entryFace;
+      backSide = entrySide;
+      backT = t;
+      float tExit = taken.T;
+      arrived = taken.Face;
+      CompositeStep(acc, entryFace, entrySide, taken, o, v, lenScale, t, tExit, tLow, tHigh, tol,
+        haveEntryScalar, entryScalar);
+      t = tExit;
+      tEnd = tExit;
+      if (IsBoundary(taken.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
+      {
+        gEndFace = IsBoundary(taken.Face) && tExit < tHigh ? taken.Face : NoFace;
+        return true;
+      }
+      gSkipBoundaryUntil = -Infinity;
+      entryFace = taken.Face;
+      entrySide = !taken.Side;
+      gEntryFanOneWay = taken.OneWay;
+      if (WalkCheckpoint(entryFace, entrySide, t, backFace, backSide, backT, haveEntryScalar, entryScalar,
+            crossings, acc))
+      {
+        suspended = true;
+        return true;
+      }
+    }
+    if (fastStepped)
+    {
+      // t advanced: the zero-step memory starts afresh.
+      for (int i = 0; i < FL_ZERO_STEP_MEMORY; ++i)
+      {
+        zero[i] = NoFace;
+      }
+      zeroSteps = 0;
+    }
+    // The general step: every rule, in the cell the loop above scanned last.
     ++gLoopIterations;
     if (++crossings > uMaxCrossings || OverBudget())
     {
       return false;
     }
     bool steppedBack = bounced; // this cell was entered by stepping back
-    // Lines 7-23 of figure 6: the candidates among the cell's faces.
-    uint f = entryFace;
-    bool side = entrySide, valid;
-    uvec2 links = Links(entryFace);
-    int phase = 0, visits = 0, count = 0;
-    bool cellFanned = IsFanned(entryFace);
-    Candidate c, nearest = MakeCandidate(NoFace, true, Infinity, false, false);
-    // The nearest candidate and the next nearest: a tie is the second
-    // within tol of the first (one pass over the cell, not two).
-    float minT = Infinity, secondT = Infinity;
-    bool nonConvex = CellIsNonConvex(entryFace, entrySide);
-    NonConvexChoice choice = NoNonConvexChoice();
-    while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
-    {
-      cellFanned = cellFanned || c.Fanned;
-      if (valid)
-      {
-        ++count;
-        if (nonConvex)
-        {
-          NonConvexConsider(choice, c, o, v, t, tol);
-        }
-        if (c.T < minT)
-        {
-          secondT = minT;
-          minT = c.T;
-          nearest = c;
-        }
-        else if (c.T < secondT)
-        {
-          secondT = c.T;
-        }
-      }
-    }
     if (phase == 3)
     {
       return false; // a cell loop longer than the largest cell
@@ -822,16 +957,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
         haveEntryScalar = false; // the next entry point moved
       }
     }
-    float a = max(t, tLow), b = min(tExit, tHigh);
-    if (b > a)
-    {
-      Composite(acc, entryFace, entrySide, exit, o, v, lenScale, t, tExit, a, b, tol,
-        haveEntryScalar, entryScalar);
-    }
-    else
-    {
-      haveEntryScalar = false;
-    }
+    CompositeStep(acc, entryFace, entrySide, exit, o, v, lenScale, t, tExit, tLow, tHigh, tol,
+      haveEntryScalar, entryScalar);
     // A planar exit crossed behind t: the ray runs in its plane.
     bool grazing = !exit.Fanned && exit.T < t - tol;
     t = tExit;
@@ -849,24 +976,12 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     entrySide = !exit.Side;
     // The exit's fan test ran from before this t, and t only grows.
     gEntryFanOneWay = exit.OneWay;
-    if (advanced && !tieEntered)
+    if (advanced && !tieEntered &&
+      WalkCheckpoint(entryFace, entrySide, t, backFace, backSide, backT, haveEntryScalar, entryScalar,
+        crossings, acc))
     {
-      gRay.Stage = FL_RAY_IN_WALK;
-      gRay.EntryFace = entryFace;
-      gRay.EntrySide = entrySide;
-      gRay.T = t;
-      gRay.BackFace = backFace;
-      gRay.BackSide = backSide;
-      gRay.BackT = backT;
-      gRay.HaveEntryScalar = haveEntryScalar;
-      gRay.EntryScalar = entryScalar;
-      gRay.Crossings = crossings;
-      gRay.Acc = acc;
-      if (Checkpoint())
-      {
-        suspended = true;
-        return true;
-      }
+      suspended = true;
+      return true;
     }
   }
 }
