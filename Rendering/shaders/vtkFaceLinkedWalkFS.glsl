@@ -665,7 +665,10 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     // tie over a boundary face, no first segment to check, and the exit
     // ahead of t (no zero-length step): a convex cell's one nearest
     // candidate (no tie) whose polygon holds its crossing where that is
-    // asked, or a non-convex cell's choice. There the general step below
+    // asked, or a non-convex cell's nearest candidate where its polygon
+    // holds its crossing (the nearest holder ahead: NonConvexExit's choice,
+    // found without that choice's polygon test of every candidate, which
+    // the general step makes for itself). There the general step below
     // (lines 24-34 and the rules after them) takes that exit and nothing
     // else. This is not a rule but a schedule: llvmpipe runs every loop and
     // both sides of every branch for the 8 pixels shaded together (Mesa
@@ -679,7 +682,6 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     // The scan of the cell the ray is in, at its t: the general step uses
     // that of the loop's last turn, which left the state as it found it.
     bool nonConvex;
-    NonConvexChoice choice;
     Candidate nearest;
     float minT, secondT;
     int count, phase;
@@ -689,22 +691,13 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       ++gLoopIterations;
       bool inBudget = crossings < uMaxCrossings && !OverBudget();
       nonConvex = CellIsNonConvex(entryFace, entrySide);
-      choice = NoNonConvexChoice();
-      phase = ScanCell(entryFace, entrySide, o, v, t, tol, nonConvex, choice, nearest, minT, secondT, count,
+      NonConvexChoice none = NoNonConvexChoice();
+      phase = ScanCell(entryFace, entrySide, o, v, t, tol, false, none, nearest, minT, secondT, count,
         cellFanned);
       float miss;
-      bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment;
-      Candidate taken = nearest;
-      if (nonConvex)
-      {
-        taken = NonConvexExit(choice);
-        simple = simple && taken.T > t + tol;
-      }
-      else
-      {
-        simple = simple && nearest.T > t + tol && secondT > minT + tol &&
-          (!cellFanned || nearest.Fanned || Holds(nearest, o, v, t, tol, miss));
-      }
+      bool holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
+      bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment &&
+        nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds;
       if (FL_ANY_PIXEL(!simple))
       {
         break;
@@ -714,21 +707,21 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       backFace = entryFace;
       backSide = entrySide;
       backT = t;
-      float tExit = taken.T;
-      arrived = taken.Face;
-      CompositeStep(acc, entryFace, entrySide, taken, o, v, lenScale, t, tExit, tLow, tHigh, tol,
+      float tExit = nearest.T;
+      arrived = nearest.Face;
+      CompositeStep(acc, entryFace, entrySide, nearest, o, v, lenScale, t, tExit, tLow, tHigh, tol,
         haveEntryScalar, entryScalar);
       t = tExit;
       tEnd = tExit;
-      if (IsBoundary(taken.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
+      if (IsBoundary(nearest.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
       {
-        gEndFace = IsBoundary(taken.Face) && tExit < tHigh ? taken.Face : NoFace;
+        gEndFace = IsBoundary(nearest.Face) && tExit < tHigh ? nearest.Face : NoFace;
         return true;
       }
       gSkipBoundaryUntil = -Infinity;
-      entryFace = taken.Face;
-      entrySide = !taken.Side;
-      gEntryFanOneWay = taken.OneWay;
+      entryFace = nearest.Face;
+      entrySide = !nearest.Side;
+      gEntryFanOneWay = nearest.OneWay;
       if (WalkCheckpoint(entryFace, entrySide, t, backFace, backSide, backT, haveEntryScalar, entryScalar,
             crossings, acc))
       {
@@ -752,6 +745,17 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       return false;
     }
     bool steppedBack = bounced; // this cell was entered by stepping back
+    // A non-convex cell's choice (NonConvexConsider), in a scan of its own:
+    // the loop above has none.
+    NonConvexChoice choice = NoNonConvexChoice();
+    if (nonConvex)
+    {
+      Candidate n;
+      float m, m2;
+      int k;
+      bool fanned;
+      ScanCell(entryFace, entrySide, o, v, t, tol, true, choice, n, m, m2, k, fanned);
+    }
     if (phase == 3)
     {
       return false; // a cell loop longer than the largest cell
