@@ -4,7 +4,9 @@
 //   - double over FaceLinkedStructure (FaceLinkedTracer, the reference);
 //   - float over the packed GPU records (FaceLinkedFloatTracer, the CPU twin
 //     of the shader, Rendering/shaders/vtkFaceLinkedWalkFS.glsl, which
-//     follows this file rule for rule with the same names).
+//     follows this file rule for rule with the same names; it takes the
+//     crossings where only the nearest candidate applies in a loop of its
+//     own, a schedule for drivers that run every branch, not a rule).
 // Its constants are FaceLinkedConstants.h's.
 //
 // The rules, in order:
