@@ -685,7 +685,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     Candidate nearest;
     float minT, secondT;
     int count, phase;
-    bool cellFanned;
+    bool cellFanned, holds;
     while (true)
     {
       ++gLoopIterations;
@@ -695,7 +695,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       phase = ScanCell(entryFace, entrySide, o, v, t, tol, false, none, nearest, minT, secondT, count,
         cellFanned);
       float miss;
-      bool holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
+      holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
       bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment &&
         nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds;
       if (FL_ANY_PIXEL(!simple))
@@ -767,10 +767,9 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     // nearest, or the non-convex choice) meets the zero-step rule. Else
     // neither reads it.
     // nearestHolds is read by ConvexExit only beside a fan, where the
-    // nearest candidate is planar and there is no tie.
-    float miss;
-    bool nearestHolds = nonConvex || tie || !cellFanned || nearest.Fanned || count == 0 ||
-      Holds(nearest, o, v, t, tol, miss);
+    // nearest candidate is planar and there is no tie: the loop above
+    // tested its polygon there.
+    bool nearestHolds = nonConvex || tie || count == 0 || holds;
     Candidate guess = nonConvex ? NonConvexExit(choice) : nearest;
     bool guessRemembered = guess.Face == arrived || InZeroStepMemory(guess.Face, zero);
     bool needSearch = count > 0 &&
