@@ -372,6 +372,30 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     bool HasDepth = false;
   };
   /// The volume's model coordinates to the viewport's clip coordinates.
+  // Whether every ray that meets the box `bounds` (model coordinates, grown
+  // by a thousandth of its diagonal) meets it beyond the near plane only:
+  // then a ray that no boundary triangle covers in the entry pass has no
+  // entry (the shader's hints rule, per ray, with the BVH's padded box).
+  static bool BoxBeyondNearPlane(const double bounds[6], vtkMatrix4x4* modelToClip)
+  {
+    const double pad = 1e-3 *
+      std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
+        (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) + (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
+    for (int corner = 0; corner < 8; ++corner)
+    {
+      const double p[4] = { (corner & 1) ? bounds[1] + pad : bounds[0] - pad,
+        (corner & 2) ? bounds[3] + pad : bounds[2] - pad, (corner & 4) ? bounds[5] + pad : bounds[4] - pad,
+        1.0 };
+      double c[4];
+      modelToClip->MultiplyPoint(p, c);
+      // Window depth above 1e-6: no triangle rasterizes at depth 0 there.
+      if (!(c[3] > 0.0) || !(c[2] / c[3] > -1.0 + 2e-6))
+      {
+        return false;
+      }
+    }
+    return true;
+  }
   static void ModelToClip(vtkRenderer* ren, vtkVolume* vol, const Viewport& vp, vtkMatrix4x4* out)
   {
     const double aspect = static_cast<double>(vp.Width) / vp.Height;
@@ -425,8 +449,15 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   bool DrawEntryHints(vtkOpenGLRenderWindow* rw, vtkMatrix4x4* localToClip, const int size[2],
     std::string& error);
   bool RayPasses(vtkOpenGLRenderWindow* rw, vtkShaderProgram* program, const int size[2],
-    int maxPasses, bool readBack, vtkTextureObject* hints, PassCounts& counts, std::string& error);
+    int maxPasses, bool readBack, vtkTextureObject* hints, vtkTextureObject* coverage, PassCounts& counts,
+    std::string& error);
   bool CompositeImage(vtkOpenGLRenderWindow* rw, std::string& error);
+  // Depth 1 in the bound framebuffer's depth attachment where a ray may
+  // enter the mesh (its pixel or one of the 8 around it holds a rasterized
+  // entry), 0 elsewhere.
+  bool MarkCoverage(vtkOpenGLRenderWindow* rw, vtkTextureObject* hints, const int size[2], std::string& error);
+  vtkNew<vtkOpenGLVertexArrayObject> CoverageVAO;
+  vtkShaderProgram* CoverageProgram = nullptr;
   // AutoAdjustSampleDistances: the distance for this render.
   float AdjustImageSampleDistance(vtkFaceLinkedVolumeMapper* self, vtkRenderer* ren, vtkVolume* vol);
   std::vector<vtkTextureObject*> BoundTextures;
@@ -569,6 +600,8 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   in.ImageSize[0] = in.ImageSize[1] = 0;
   in.CompositeVAO->ReleaseGraphicsResources();
   in.CompositeProgram = nullptr;
+  in.CoverageVAO->ReleaseGraphicsResources();
+  in.CoverageProgram = nullptr;
   in.GeometryOnGPU = false;
   in.ScalarsFor = nullptr;
   in.TransferFor = nullptr;
@@ -1296,7 +1329,7 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::DrawEntryHints(vtkOpenGLRenderWind
 
 bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPasses(vtkOpenGLRenderWindow* rw,
   vtkShaderProgram* program, const int size[2], int maxPasses, bool readBack, vtkTextureObject* hints,
-  PassCounts& counts, std::string& error)
+  vtkTextureObject* coverage, PassCounts& counts, std::string& error)
 {
   vtkOpenGLState* state = rw->GetState();
   if (this->NoRayState->GetHandle() == 0 &&
@@ -1320,6 +1353,7 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPasses(vtkOpenGLRenderWindow* r
   vtkOpenGLState::ScopedglEnableDisable depthTest(state, GL_DEPTH_TEST);
   vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
   vtkOpenGLState::ScopedglDepthMask depthMask(state);
+  vtkOpenGLState::ScopedglDepthFunc depthFunc(state);
   state->vtkglDisable(GL_SCISSOR_TEST);
   state->vtkglDisable(GL_DEPTH_TEST);
   state->vtkglDisable(GL_BLEND);
@@ -1346,9 +1380,41 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPasses(vtkOpenGLRenderWindow* r
     state->PushDrawFramebufferBinding();
     this->RayStates[write].FBO->Bind(GL_DRAW_FRAMEBUFFER);
     this->RayStates[write].FBO->ActivateDrawBuffers(facelinked::RayStateLayers);
+    // The first pass shades only the rays MarkCoverage marks: the others
+    // are done and transparent, and on llvmpipe an 8-pixel group that the
+    // early depth test masks off entirely skips the shader, where a
+    // full-screen quad ran all of its code, masked, for every group.
+    const bool skip = pass == 0 && coverage;
+    if (skip)
+    {
+      const GLuint zero[4] = { 0, 0, 0, 0 }, done[4] = { facelinked::RayDone, 0, 0, 0 };
+      for (int layer = 0; layer < facelinked::RayStateLayers; ++layer)
+      {
+        glClearBufferuiv(GL_COLOR, layer, layer == 1 ? done : zero);
+      }
+      this->RayStates[write].FBO->AddDepthAttachment(coverage);
+      if (!this->MarkCoverage(rw, hints, size, error))
+      {
+        this->RayStates[write].FBO->RemoveDepthAttachment();
+        state->PopDrawFramebufferBinding();
+        input->Deactivate();
+        ok = false;
+        break;
+      }
+      rw->GetShaderCache()->ReadyShaderProgram(program);
+      state->vtkglEnable(GL_DEPTH_TEST);
+      state->vtkglDepthFunc(GL_LESS);
+      glDepthRange(0.0, 0.0); // the quad at depth 0: drawn where 1 was marked
+    }
     this->VAO->Bind();
     vtkOpenGLRenderUtilities::DrawFullScreenQuad();
     this->VAO->Release();
+    if (skip)
+    {
+      glDepthRange(0.0, 1.0);
+      state->vtkglDisable(GL_DEPTH_TEST);
+      this->RayStates[write].FBO->RemoveDepthAttachment();
+    }
     state->PopDrawFramebufferBinding();
     input->Deactivate();
     this->LastRayState = write;
@@ -1382,6 +1448,66 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::RayPasses(vtkOpenGLRenderWindow* r
   }
   this->ReleaseBoundTextures();
   return ok;
+}
+
+bool vtkFaceLinkedVolumeMapper::vtkInternals::MarkCoverage(
+  vtkOpenGLRenderWindow* rw, vtkTextureObject* hints, const int size[2], std::string& error)
+{
+  // A ray whose pixel no boundary triangle covers can still meet the mesh
+  // where its centre lies on a triangle's edge that the rasterizer gives to
+  // no triangle (the silhouette's right and top edges: OpenGL's rule for
+  // shared edges) or within the rasterizer's rounding of one: the pixels
+  // next to a covered one run the walk too, and find their entries in the
+  // BVH. (What this misses: a part of the mesh thinner than a pixel and
+  // seen edge-on, whose edge passes through a pixel centre no other
+  // triangle near it covers.)
+  static const char* const fs =
+    "//VTK::System::Dec\n"
+    "in vec2 texCoord;\n"
+    "uniform usampler3D uHints;\n"
+    "uniform ivec2 uImageSize;\n"
+    "//VTK::Output::Dec\n"
+    "void main()\n"
+    "{\n"
+    "  ivec2 p = ivec2(texCoord * vec2(uImageSize));\n"
+    "  uint near = 0u;\n"
+    "  for (int dy = -1; dy <= 1; ++dy)\n"
+    "  {\n"
+    "    for (int dx = -1; dx <= 1; ++dx)\n"
+    "    {\n"
+    "      ivec2 q = clamp(p + ivec2(dx, dy), ivec2(0), uImageSize - 1);\n"
+    "      near |= texelFetch(uHints, ivec3(q, 0), 0).x;\n"
+    "    }\n"
+    "  }\n"
+    "  if (near == 0u)\n"
+    "  {\n"
+    "    discard;\n"
+    "  }\n"
+    "  gl_FragData[0] = vec4(0.0);\n"
+    "}\n";
+  vtkShaderProgram* program = ReadyQuadProgram(rw, fs, this->CoverageVAO, this->CoverageProgram,
+    "the shader that marks the rays near the mesh", error);
+  if (!program)
+  {
+    return false;
+  }
+  program->SetUniformi("uHints", hints->GetTextureUnit());
+  program->SetUniform2i("uImageSize", size);
+  vtkOpenGLState* state = rw->GetState();
+  vtkOpenGLState::ScopedglColorMask colorMask(state);
+  state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  const GLfloat zero = 0.0f;
+  glClearBufferfv(GL_DEPTH, 0, &zero);
+  state->vtkglEnable(GL_DEPTH_TEST);
+  state->vtkglDepthFunc(GL_ALWAYS);
+  state->vtkglDepthMask(GL_TRUE);
+  glDepthRange(1.0, 1.0);
+  this->CoverageVAO->Bind();
+  vtkOpenGLRenderUtilities::DrawFullScreenQuad();
+  this->CoverageVAO->Release();
+  glDepthRange(0.0, 1.0);
+  state->vtkglDepthMask(GL_FALSE);
+  return true;
 }
 
 bool vtkFaceLinkedVolumeMapper::vtkInternals::CompositeImage(
@@ -1605,10 +1731,13 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // 6. The entry pass, where it may stand for the BVH: the parts of the mesh
   // do not overlap (the shader checks the rest, ray by ray).
   vtkTextureObject* hints = nullptr;
+  vtkTextureObject* coverage = nullptr;
   if (this->RasterizedEntries && !in.PartsOverlap && in.HintTriangles > 0)
   {
     vtkNew<vtkMatrix4x4> modelToClip, localToClip, toModel;
     vtkInternals::ModelToClip(ren, vol, vp, modelToClip);
+    coverage = vtkInternals::BoxBeyondNearPlane(grid->GetBounds(), modelToClip) ? in.EntryHintsDepth.GetPointer()
+                                                                                : nullptr;
     for (int k = 0; k < 3; ++k)
     {
       toModel->SetElement(k, 3, in.Origin[k]);
@@ -1636,7 +1765,7 @@ void vtkFaceLinkedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const bool llvmpipe = this->LoopBudget > 0;
   const bool readBack = this->CountIncompleteRays || vtkInternals::PassBudget(this, llvmpipe) < VTK_INT_MAX;
   vtkInternals::PassCounts passes;
-  if (!in.RayPasses(rw, program, image, this->MaximumNumberOfPasses, readBack, hints, passes, error) ||
+  if (!in.RayPasses(rw, program, image, this->MaximumNumberOfPasses, readBack, hints, coverage, passes, error) ||
     !in.CompositeImage(rw, error))
   {
     fail(error);
