@@ -393,9 +393,12 @@ float CellValue(uint f, bool front)
 // The point scalar where the ray crosses face f at t (segment-linear):
 // barycentric on the crossed fan triangle, or the polygon's mean value
 // coordinates. leaving: the crossing leaves the cell on side `side`.
-float CrossingScalar(uint f, bool side, bool leaving, vec3 o, vec3 v, float t, float tol)
+// fans: f may be fanned; false (a constant at the call) where the caller
+// knows it is planar, so that the compiler drops the fan test (llvmpipe
+// would run it, masked, at every call).
+float CrossingScalar(uint f, bool side, bool leaving, vec3 o, vec3 v, float t, float tol, bool fans)
 {
-  if (IsFanned(f))
+  if (fans && IsFanned(f))
   {
     int towardsCell = (WindingAlongNormal(f) ? 1 : -1) * (side ? 1 : -1);
     FanCrossing x = CrossFan(f, leaving ? -towardsCell : towardsCell, t - tol);
@@ -405,10 +408,11 @@ float CrossingScalar(uint f, bool side, bool leaving, vec3 o, vec3 v, float t, f
 }
 
 // Composites the segment [a, b] of the cell entered through (entryFace,
-// entrySide) at t and left at tExit through exit.
+// entrySide) at t and left at tExit through exit. fans: false where the
+// scalars it may need are those of planar faces (CrossingScalar).
 void Composite(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, vec3 o,
   vec3 v, float lenScale, float t, float tExit, float a, float b, float tol,
-  inout bool haveEntryScalar, inout float entryScalar)
+  inout bool haveEntryScalar, inout float entryScalar, bool fans)
 {
 #if FL_INTERPOLATION == 3
   AddMeanValueSegment(acc, entryFace, entrySide, o, v, a, b, (b - a) * lenScale);
@@ -427,7 +431,7 @@ void Composite(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, v
   {
     ++gLoopIterations;
     float x = CrossingScalar(needEntry ? entryFace : exit.Face, needEntry ? entrySide : exit.Side,
-      !needEntry, o, v, needEntry ? t : tExit, tol);
+      !needEntry, o, v, needEntry ? t : tExit, tol, fans);
     fa = needEntry ? x : fa;
     fb = needEntry ? fb : x;
     needExit = needExit && needEntry; // this turn was the entry's: the exit's may follow
@@ -541,20 +545,22 @@ bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
 
 // Lines 7-23 of figure 6: one pass over the candidates among the cell's
 // faces, for the nearest, the next nearest's t (a tie is the second within
-// tol of the first), their number and whether the cell has a fan; in a
+// tol of the first), their number, whether the cell has a fan and whether
+// its entry face is one; in a
 // non-convex cell, its choice as the pass goes (NonConvexConsider). Returns
 // NextCandidate's last phase: 3 where the cell loop was longer than the
 // largest cell.
 int ScanCell(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, bool nonConvex,
   inout NonConvexChoice choice, out Candidate nearest, out float minT, out float secondT, out int count,
-  out bool cellFanned)
+  out bool cellFanned, out bool entryFanned)
 {
   uint f = entryFace;
   bool side = entrySide, valid;
   uvec2 links = Links(entryFace);
   int phase = 0, visits = 0;
   count = 0;
-  cellFanned = IsFanned(entryFace);
+  entryFanned = LinksFanned(links);
+  cellFanned = entryFanned;
   Candidate c;
   nearest = MakeCandidate(NoFace, true, Infinity, false, false);
   minT = Infinity;
@@ -588,13 +594,13 @@ int ScanCell(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
 // entry scalar carried to the next cell is lost where there is none.
 void CompositeStep(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, vec3 o, vec3 v,
   float lenScale, float t, float tExit, float tLow, float tHigh, float tol, inout bool haveEntryScalar,
-  inout float entryScalar)
+  inout float entryScalar, bool fans)
 {
   float a = max(t, tLow), b = min(tExit, tHigh);
   if (b > a)
   {
     Composite(acc, entryFace, entrySide, exit, o, v, lenScale, t, tExit, a, b, tol, haveEntryScalar,
-      entryScalar);
+      entryScalar, fans);
   }
   else
   {
@@ -685,7 +691,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     Candidate nearest;
     float minT, secondT;
     int count, phase;
-    bool cellFanned, holds;
+    bool cellFanned, entryFanned, holds;
     while (true)
     {
       ++gLoopIterations;
@@ -693,11 +699,16 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       nonConvex = CellIsNonConvex(entryFace, entrySide);
       NonConvexChoice none = NoNonConvexChoice();
       phase = ScanCell(entryFace, entrySide, o, v, t, tol, false, none, nearest, minT, secondT, count,
-        cellFanned);
+        cellFanned, entryFanned);
       float miss;
       holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
+      // The point scalars this step may need are planar faces' (a fanned
+      // exit carries its own from Exit, except a folded entry fan's later
+      // triangle): its composite holds no fan test.
+      bool planarScalars = FL_INTERPOLATION != 2 ||
+        ((haveEntryScalar || !entryFanned) && (nearest.HaveFan || !nearest.Fanned));
       bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment &&
-        nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds;
+        nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds && planarScalars;
       if (FL_ANY_PIXEL(!simple))
       {
         break;
@@ -710,7 +721,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       float tExit = nearest.T;
       arrived = nearest.Face;
       CompositeStep(acc, entryFace, entrySide, nearest, o, v, lenScale, t, tExit, tLow, tHigh, tol,
-        haveEntryScalar, entryScalar);
+        haveEntryScalar, entryScalar, false);
       t = tExit;
       tEnd = tExit;
       if (IsBoundary(nearest.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
@@ -753,8 +764,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       Candidate n;
       float m, m2;
       int k;
-      bool fanned;
-      ScanCell(entryFace, entrySide, o, v, t, tol, true, choice, n, m, m2, k, fanned);
+      bool fanned, entry;
+      ScanCell(entryFace, entrySide, o, v, t, tol, true, choice, n, m, m2, k, fanned, entry);
     }
     if (phase == 3)
     {
@@ -961,7 +972,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       }
     }
     CompositeStep(acc, entryFace, entrySide, exit, o, v, lenScale, t, tExit, tLow, tHigh, tol,
-      haveEntryScalar, entryScalar);
+      haveEntryScalar, entryScalar, true);
     // A planar exit crossed behind t: the ray runs in its plane.
     bool grazing = !exit.Fanned && exit.T < t - tol;
     t = tExit;
