@@ -25,16 +25,19 @@ std::size_t GPUStructure::Bytes() const
 
 std::string GPUStructure::ShaderDefines() const
 {
-  bool fans = false, nonConvex = false;
+  bool nonConvex = false;
+  std::size_t fanned = 0;
   for (const GPUFaceLinks& l : Links)
   {
-    fans = fans || (l.Front & LinkFanned) != 0;
+    fanned += (l.Front & LinkFanned) != 0 ? 1 : 0;
     nonConvex = nonConvex || ((l.Front | l.Back) & LinkCellNonConvex) != 0;
   }
+  const bool planarLoop = fanned > 0 && static_cast<double>(fanned) <= PlanarLoopMaxFannedShare * Links.size();
   return "#define FL_FACE_SIZE " + std::to_string(FaceSize) +
     "\n#define FL_BRICK_SHIFT " + std::to_string(BrickShift) +
-    "\n#define FL_HAS_FANS " + std::string(fans ? "1" : "0") +
-    "\n#define FL_HAS_NON_CONVEX " + std::string(nonConvex ? "1" : "0") + "\n";
+    "\n#define FL_HAS_FANS " + std::string(fanned > 0 ? "1" : "0") +
+    "\n#define FL_HAS_NON_CONVEX " + std::string(nonConvex ? "1" : "0") +
+    "\n#define FL_PLANAR_LOOP " + std::string(planarLoop ? "1" : "0") + "\n";
 }
 
 std::uint32_t GPUStructure::Flags(std::size_t f) const

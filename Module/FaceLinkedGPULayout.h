@@ -191,7 +191,16 @@ struct GPUStructure
   /// runs both sides of a branch, so that a uniform choice between a fetch
   /// and none still paid the fetch (the flange's frames were 25 % slower),
   /// and a mesh without fans paid for the fan tests of every face visit.
+  /// FL_PLANAR_LOOP (1 where at most PlanarLoopMaxFannedShare of the faces
+  /// are fanned, and some are): the walk's common crossings run first in a
+  /// loop compiled without fan tests, left for the loop with them where a
+  /// pixel's cell has a fanned face (vtkFaceLinkedWalkFS.glsl:
+  /// CommonCrossings). A schedule, not a rule: the pictures are the same.
   std::string ShaderDefines() const;
+  /// Measured with the shader's instruction count (docs/gpu.md): squareBend
+  /// (0.4 % of its faces fanned) 14 % fewer with the planar loop, the
+  /// flange (47.6 %) 1.3 % more.
+  static constexpr double PlanarLoopMaxFannedShare = 0.05;
 
   // The records read as the shader reads them (vtkFaceLinkedStructureFS.glsl).
   FaceId FrontLink(std::size_t f) const { return Links[f].Front & LinkMask; }

@@ -45,10 +45,12 @@ Candidate MakeCandidate(uint f, bool side, float t, bool fanned, bool onEdge)
 // there is none ahead; then Exit is false and s and onEdge are not used)
 // and its point scalar.
 // crossedBack: a fan is crossed the other way too, at or after tFrom.
+// fans: false (a constant at the call) in a scan that leaves fanned faces
+// to another (CommonCrossings): the compiler then drops the fan test.
 // The face's plane record is fetched once for both kinds (a fan's holds
 // its centre): llvmpipe runs both sides.
 bool Exit(uint f, uvec2 links, bool side, vec3 o, vec3 v, float tFrom, out float s, out bool onEdge,
-  out FanCrossing fan, out float fanScalar, out bool crossedBack)
+  out FanCrossing fan, out float fanScalar, out bool crossedBack, bool fans)
 {
   onEdge = false;
   s = Infinity;
@@ -56,7 +58,7 @@ bool Exit(uint f, uvec2 links, bool side, vec3 o, vec3 v, float tFrom, out float
   fanScalar = 0.0;
   crossedBack = false;
   vec4 record = texelFetch(uFacePlanes, int(f));
-  if (LinksFanned(links))
+  if (fans && LinksFanned(links))
   {
     // Leaving the cell: against the normal towards it.
     int towardsCell = (LinksWindingAlongNormal(links) ? 1 : -1) * (side ? 1 : -1);
@@ -107,10 +109,10 @@ bool gEntryFanOneWay = false;
 // `links` carries f's link words from one call to the next (start: those
 // of entryFace), so that each face visit fetches them once. One call of
 // Exit serves both kinds of candidate: on llvmpipe a second call site ran
-// its fan test (masked) on every face visit.
+// its fan test (masked) on every face visit. fans: as Exit's.
 bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
   inout uint f, inout bool side, inout uvec2 links, inout int phase, inout int visits, out Candidate c,
-  out bool valid)
+  out bool valid, bool fans)
 {
   valid = false;
   c = MakeCandidate(NoFace, true, Infinity, false, false);
@@ -134,7 +136,7 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   {
     // f is entryFace again: a later triangle of its fan, if it has one.
     phase = 2;
-    if (!LinksFanned(links) || gEntryFanOneWay)
+    if (!fans || !LinksFanned(links) || gEntryFanOneWay)
     {
       return false;
     }
@@ -149,7 +151,7 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   FanCrossing fan;
   float fanScalar;
   bool exits = Exit(f, links, entryFan ? entrySide : side, o, v, entryFan ? t + tol : t - tol, s, onEdge,
-    fan, fanScalar, crossedBack);
+    fan, fanScalar, crossedBack, fans);
   if (entryFan)
   {
     valid = exits && s >= t + tol;
@@ -234,7 +236,7 @@ SecondPass Search(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float
   uvec2 links = Links(entryFace);
   int phase = 0, visits = 0;
   Candidate c;
-  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid, true))
   {
     float miss;
     bool holds = Holds(c, o, v, t, tol, miss);
@@ -549,10 +551,11 @@ bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
 // its entry face is one; in a
 // non-convex cell, its choice as the pass goes (NonConvexConsider). Returns
 // NextCandidate's last phase: 3 where the cell loop was longer than the
-// largest cell.
+// largest cell. fans: as Exit's (a fanned face's candidate is then not
+// the walk's; cellFanned says the cell has one).
 int ScanCell(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol, bool nonConvex,
   inout NonConvexChoice choice, out Candidate nearest, out float minT, out float secondT, out int count,
-  out bool cellFanned, out bool entryFanned)
+  out bool cellFanned, out bool entryFanned, bool fans)
 {
   uint f = entryFace;
   bool side = entrySide, valid;
@@ -565,7 +568,7 @@ int ScanCell(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, float tol,
   nearest = MakeCandidate(NoFace, true, Infinity, false, false);
   minT = Infinity;
   secondT = Infinity;
-  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid))
+  while (NextCandidate(entryFace, entrySide, o, v, t, tol, f, side, links, phase, visits, c, valid, fans))
   {
     cellFanned = cellFanned || c.Fanned;
     if (valid)
@@ -627,6 +630,72 @@ bool WalkCheckpoint(uint entryFace, bool entrySide, float t, uint backFace, bool
   return Checkpoint();
 }
 
+// Walk's common crossings, in a loop of their own (Walk says why), until a
+// pixel of the group needs more: returns 0 then, with the scan of the cell
+// the ray is in (the general step's), 1 where the run ended, and 2 where
+// the ray stopped at a checkpoint. fans: false for the loop over cells
+// whose faces are all planar (FL_PLANAR_LOOP), which is compiled without
+// any fan test and which the group leaves as soon as a pixel's cell has a
+// fanned face; true for the loop that takes any cell.
+int CommonCrossings(bool fans, vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol,
+  bool bounced, bool tieEntered, inout int crossings, inout bool stepped, inout uint entryFace,
+  inout bool entrySide, inout float t, inout float tEnd, inout vec4 acc, inout uint backFace,
+  inout bool backSide, inout float backT, inout uint arrived, inout bool haveEntryScalar,
+  inout float entryScalar, out bool nonConvex, out Candidate nearest, out float minT, out float secondT,
+  out int count, out int phase, out bool cellFanned, out bool holds)
+{
+  bool entryFanned;
+  while (true)
+  {
+    ++gLoopIterations;
+    bool inBudget = crossings < uMaxCrossings && !OverBudget();
+    nonConvex = CellIsNonConvex(entryFace, entrySide);
+    NonConvexChoice none = NoNonConvexChoice();
+    phase = ScanCell(entryFace, entrySide, o, v, t, tol, false, none, nearest, minT, secondT, count,
+      cellFanned, entryFanned, fans);
+    float miss;
+    holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
+    // The point scalars this step may need are planar faces' (a fanned
+    // exit carries its own from Exit, except a folded entry fan's later
+    // triangle): its composite holds no fan test.
+    bool planarScalars = FL_INTERPOLATION != 2 ||
+      ((haveEntryScalar || !entryFanned) && (nearest.HaveFan || !nearest.Fanned));
+    bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment &&
+      nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds && planarScalars &&
+      (fans || !cellFanned);
+    if (FL_ANY_PIXEL(!simple))
+    {
+      break;
+    }
+    ++crossings;
+    stepped = true;
+    backFace = entryFace;
+    backSide = entrySide;
+    backT = t;
+    float tExit = nearest.T;
+    arrived = nearest.Face;
+    CompositeStep(acc, entryFace, entrySide, nearest, o, v, lenScale, t, tExit, tLow, tHigh, tol,
+      haveEntryScalar, entryScalar, false);
+    t = tExit;
+    tEnd = tExit;
+    if (IsBoundary(nearest.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
+    {
+      gEndFace = IsBoundary(nearest.Face) && tExit < tHigh ? nearest.Face : NoFace;
+      return 1;
+    }
+    gSkipBoundaryUntil = -Infinity;
+    entryFace = nearest.Face;
+    entrySide = !nearest.Side;
+    gEntryFanOneWay = nearest.OneWay;
+    if (WalkCheckpoint(entryFace, entrySide, t, backFace, backSide, backT, haveEntryScalar, entryScalar,
+          crossings, acc))
+    {
+      return 2;
+    }
+  }
+  return 0;
+}
+
 // One run from a boundary entry (Walker::Walk); composites the parts in
 // [tLow, tHigh]. Returns false when the ray is given up (pixel marked).
 // It begins in the cell that gRay's walk fields name (a boundary entry, or
@@ -666,7 +735,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   float entryScalar = gRay.EntryScalar;
   while (true)
   {
-    // The common crossing first, in a loop of its own, while every pixel
+    // The common crossing first, in a loop of its own (CommonCrossings;
+    // two, one for cells of planar faces, where FL_PLANAR_LOOP), while every pixel
     // shaded together takes it: entered neither by stepping back nor by a
     // tie over a boundary face, no first segment to check, and the exit
     // ahead of t (no zero-length step): a convex cell's one nearest
@@ -691,54 +761,29 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
     Candidate nearest;
     float minT, secondT;
     int count, phase;
-    bool cellFanned, entryFanned, holds;
-    while (true)
+    bool cellFanned, holds;
+#if FL_PLANAR_LOOP == 1
+    // Cells of planar faces first: on a mesh with few fans (FL_PLANAR_LOOP)
+    // the loop over any cell ran its fan test, masked, at every face visit.
+    int planarEnded = CommonCrossings(false, o, v, lenScale, tLow, tHigh, tol, bounced, tieEntered,
+      crossings, fastStepped, entryFace, entrySide, t, tEnd, acc, backFace, backSide, backT, arrived,
+      haveEntryScalar, entryScalar, nonConvex, nearest, minT, secondT, count, phase, cellFanned, holds);
+    if (planarEnded != 0)
     {
-      ++gLoopIterations;
-      bool inBudget = crossings < uMaxCrossings && !OverBudget();
-      nonConvex = CellIsNonConvex(entryFace, entrySide);
-      NonConvexChoice none = NoNonConvexChoice();
-      phase = ScanCell(entryFace, entrySide, o, v, t, tol, false, none, nearest, minT, secondT, count,
-        cellFanned, entryFanned);
-      float miss;
-      holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
-      // The point scalars this step may need are planar faces' (a fanned
-      // exit carries its own from Exit, except a folded entry fan's later
-      // triangle): its composite holds no fan test.
-      bool planarScalars = FL_INTERPOLATION != 2 ||
-        ((haveEntryScalar || !entryFanned) && (nearest.HaveFan || !nearest.Fanned));
-      bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment &&
-        nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds && planarScalars;
-      if (FL_ANY_PIXEL(!simple))
-      {
-        break;
-      }
-      ++crossings;
-      fastStepped = true;
-      backFace = entryFace;
-      backSide = entrySide;
-      backT = t;
-      float tExit = nearest.T;
-      arrived = nearest.Face;
-      CompositeStep(acc, entryFace, entrySide, nearest, o, v, lenScale, t, tExit, tLow, tHigh, tol,
-        haveEntryScalar, entryScalar, false);
-      t = tExit;
-      tEnd = tExit;
-      if (IsBoundary(nearest.Face) || tExit >= tHigh || acc.a >= FL_TERMINATION_ALPHA)
-      {
-        gEndFace = IsBoundary(nearest.Face) && tExit < tHigh ? nearest.Face : NoFace;
-        return true;
-      }
-      gSkipBoundaryUntil = -Infinity;
-      entryFace = nearest.Face;
-      entrySide = !nearest.Side;
-      gEntryFanOneWay = nearest.OneWay;
-      if (WalkCheckpoint(entryFace, entrySide, t, backFace, backSide, backT, haveEntryScalar, entryScalar,
-            crossings, acc))
-      {
-        suspended = true;
-        return true;
-      }
+      suspended = planarEnded == 2;
+      return true;
+    }
+#endif
+    // (Not `ended = 0; if (ended == 0) ended = CommonCrossings(...)`: on
+    // the flange, where that `if` is a constant, the shader counted 39 %
+    // more instructions.)
+    int ended = CommonCrossings(true, o, v, lenScale, tLow, tHigh, tol, bounced, tieEntered, crossings,
+      fastStepped, entryFace, entrySide, t, tEnd, acc, backFace, backSide, backT, arrived, haveEntryScalar,
+      entryScalar, nonConvex, nearest, minT, secondT, count, phase, cellFanned, holds);
+    if (ended != 0)
+    {
+      suspended = ended == 2;
+      return true;
     }
     if (fastStepped)
     {
@@ -765,7 +810,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       float m, m2;
       int k;
       bool fanned, entry;
-      ScanCell(entryFace, entrySide, o, v, t, tol, true, choice, n, m, m2, k, fanned, entry);
+      ScanCell(entryFace, entrySide, o, v, t, tol, true, choice, n, m, m2, k, fanned, entry, true);
     }
     if (phase == 3)
     {
