@@ -371,11 +371,11 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     int DrawFramebuffer = 0;
     bool HasDepth = false;
   };
-  /// The volume's model coordinates to the viewport's clip coordinates.
   // Whether every ray that meets the box `bounds` (model coordinates, grown
   // by a thousandth of its diagonal) meets it beyond the near plane only:
-  // then a ray that no boundary triangle covers in the entry pass has no
-  // entry (the shader's hints rule, per ray, with the BVH's padded box).
+  // then the entry image tells which rays may meet the mesh at all
+  // (MarkCoverage). The shader asks the same of each ray's line, against
+  // the BVH's padded box, before it takes a rasterized entry.
   static bool BoxBeyondNearPlane(const double bounds[6], vtkMatrix4x4* modelToClip)
   {
     const double pad = 1e-3 *
@@ -396,6 +396,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
     }
     return true;
   }
+  /// The volume's model coordinates to the viewport's clip coordinates.
   static void ModelToClip(vtkRenderer* ren, vtkVolume* vol, const Viewport& vp, vtkMatrix4x4* out)
   {
     const double aspect = static_cast<double>(vp.Width) / vp.Height;

@@ -548,8 +548,8 @@ bool OnBoundaryEdge(uint entry, bool side, vec3 x, float tolLength)
 // Lines 7-23 of figure 6: one pass over the candidates among the cell's
 // faces, for the nearest, the next nearest's t (a tie is the second within
 // tol of the first), their number, whether the cell has a fan and whether
-// its entry face is one; in a
-// non-convex cell, its choice as the pass goes (NonConvexConsider). Returns
+// its entry face is one; in a non-convex cell, its choice as the pass goes
+// (NonConvexConsider). Returns
 // NextCandidate's last phase: 3 where the cell loop was longer than the
 // largest cell. fans: as Exit's (a fanned face's candidate is then not
 // the walk's; cellFanned says the cell has one).
