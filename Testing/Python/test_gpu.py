@@ -261,6 +261,45 @@ def regression(win, name, tmp_path):
     assert t.RegressionTest(0.15) == vtkTesting.PASSED, f"{name} differs from its baseline"
 
 
+def test_mesh_with_few_fans_matches_cpu_reference():
+    """A mesh with a few fanned faces (squareBend's polyDualMesh, as the
+    watertightness checks generate it) takes the walk's loop for cells of
+    planar faces first (FL_PLANAR_LOOP: at most 5 % of its faces fanned),
+    which no scene above does, with a transparent transfer function so that
+    rays cross many cells in and out of cells with fans: against the CPU
+    reference, which has one walk and no such loops."""
+    import fltest
+    grid = fltest.warped_meshes()["squarebend"][1]()
+    filt = build(grid)[0]
+    share = filt.GetNumberOfFannedFaces() / filt.GetNumberOfFaces()
+    assert 0 < share <= 0.05, share  # the planar loop is compiled in
+    b = grid.GetBounds()
+    p = vtk_to_numpy(grid.GetPoints().GetData()).astype(float)
+    u = (p - [b[0], b[2], b[4]]) / [max(b[1] - b[0], 1e-30), max(b[3] - b[2], 1e-30), max(b[5] - b[4], 1e-30)]
+    ps = numpy_to_vtk(0.2 + 0.6 * (0.5 * u[:, 0] + 0.3 * u[:, 1] + 0.2 * np.sin(3.0 * u[:, 2])), deep=True)
+    ps.SetName("pscalar")
+    grid.GetPointData().AddArray(ps)
+    out, prop, ren = default_scene(grid, "pscalar", "point", unit=5.0)
+    gpu, mapper, win = scene.gpu_image(out, ren, prop, W, H, "pscalar", "point")
+    assert mapper.GetNumberOfIncompleteRays() == 0
+    image, ref = scene.reference_image(out, ren, prop, W, H, "pscalar", "point")
+    assert ref.GetNumberOfIncompleteRays() == 0
+    cpu = scene.composite_over(scene.rgba_to_numpy(image), ren.GetBackground())
+    rmse, p999, worst = compare(gpu, cpu)
+    off = int((np.abs(gpu - cpu).max(axis=2) > 0.01).sum())
+    print(f"squareBend ({100 * share:.2f} % fanned): RMSE {rmse:.4f}, 99.9th percentile {p999:.4f}, "
+          f"max {worst:.4f}, {off} pixels off by more than 0.01")
+    assert rmse < GPU_CPU_RMSE
+    assert p999 < GPU_CPU_P999
+    # Measured: max 0.0056, none off by 0.01. With the planar loop walking
+    # on through cells with fans (their fans taken for planes) the RMSE
+    # and the 99.9th percentile did not move, but single pixels did.
+    assert off == 0
+    assert (np.abs(gpu - scene.composite_over(np.zeros((H, W, 4)), ren.GetBackground())).max(axis=2)
+            > 0.05).sum() > 0.05 * W * H  # the volume is in the picture
+    _finish(win, ren)
+
+
 @pytest.mark.parametrize("name", sorted(SCENES))
 def test_scene_matches_cpu_reference_and_baseline(name, tmp_path):
     out, prop, ren, array, assoc = SCENES[name]()
