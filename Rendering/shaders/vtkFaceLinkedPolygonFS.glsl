@@ -141,13 +141,16 @@ float FaceScalar(uint f, vec3 x)
     float a2 = sl.x * sf.y - sl.y * sf.x, d = dot(sl, sf);
     tPrev = d >= 0.0 ? a2 / (rl * rf + d) : (rl * rf - d) / a2;
   }
+  // Vertex k + 1 of one turn is vertex k of the next: carried, so that
+  // each turn fetches one point, not two (the same values in the same
+  // order; on llvmpipe a point fetch is most of a turn's cost).
+  vec4 pi = pf;
+  vec2 si = sf;
   for (uint k = first; k < end; ++k)
   {
     ++gLoopIterations;
     uint k1 = k + 1u < end ? k + 1u : first;
-    vec4 pi = VertexPointAndScalar(k);
     vec4 pj = VertexPointAndScalar(k1);
-    vec2 si = vec2(dot(pi.xyz, U), dot(pi.xyz, V)) - q;
     vec2 sj = vec2(dot(pj.xyz, U), dot(pj.xyz, V)) - q;
     float ri = length(si), rj = length(sj);
     if (ri <= eps)
@@ -164,6 +167,8 @@ float FaceScalar(uint f, vec3 x)
     sumW += w;
     sumWF += w * pi.w;
     tPrev = tCur;
+    pi = pj;
+    si = sj;
   }
   return abs(sumW) > 1e-30 ? sumWF / sumW : pf.w;
 }
