@@ -733,6 +733,19 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   float backT = gRay.BackT;
   bool haveEntryScalar = gRay.HaveEntryScalar;
   float entryScalar = gRay.EntryScalar;
+#if FL_INTERPOLATION == 2
+  // The first cell's entry scalar, here once: the first composite would
+  // compute the same (the same face, side and t), but where the entry face
+  // is a fan, the inner loop's composite has no fan test (planarScalars), so
+  // every run entered through a fanned boundary face left that loop for the
+  // general step at once: 79 % of the snappy flange's rays. A schedule, not
+  // a rule: the C++ walk computes it at the first composite.
+  if (!haveEntryScalar)
+  {
+    entryScalar = CrossingScalar(entryFace, entrySide, false, o, v, t, tol, true);
+    haveEntryScalar = true;
+  }
+#endif
   while (true)
   {
     // The common crossing first, in a loop of its own (CommonCrossings;
