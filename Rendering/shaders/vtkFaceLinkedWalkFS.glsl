@@ -739,7 +739,8 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   // is a fan, the inner loop's composite has no fan test (planarScalars), so
   // every run entered through a fanned boundary face left that loop for the
   // general step at once: 79 % of the snappy flange's rays. A schedule, not
-  // a rule: the C++ walk computes it at the first composite.
+  // a rule: the walk's segments are the same (the C++ walk has no scalars;
+  // the CPU renderers interpolate them on its segments afterwards).
   if (!haveEntryScalar)
   {
     entryScalar = CrossingScalar(entryFace, entrySide, false, o, v, t, tol, true);
