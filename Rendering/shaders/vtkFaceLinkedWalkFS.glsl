@@ -750,9 +750,9 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
   while (true)
   {
     // The common crossing first, in a loop of its own (CommonCrossings;
-    // two, one for cells of planar faces, where FL_PLANAR_LOOP), while every pixel
-    // shaded together takes it: entered neither by stepping back nor by a
-    // tie over a boundary face, no first segment to check, and the exit
+    // two, one for cells of planar faces, where FL_PLANAR_LOOP), while
+    // every pixel shaded together takes it: entered neither by stepping
+    // back nor by a tie over a boundary face, no first segment to check, and the exit
     // ahead of t (no zero-length step): a convex cell's one nearest
     // candidate (no tie) whose polygon holds its crossing where that is
     // asked, or a non-convex cell's nearest candidate where its polygon

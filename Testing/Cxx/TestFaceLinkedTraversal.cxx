@@ -277,18 +277,17 @@ int RecordsMatchStructure(const FaceLinkedTracer& tracer, const FaceLinkedStruct
   CHECK(ids % 4 == 0 && ids - g.VertexEnd(nf - 1) < 4);
   // The shader's variant: without fans (non-convex cells) it compiles the
   // fan tests (the non-convex exit) out, so the flags must say so exactly.
-  bool anyFanned = false, anyNonConvex = false;
+  bool anyNonConvex = false;
   std::size_t fanned = 0;
   for (std::size_t f = 0; f < nf; ++f)
   {
-    anyFanned = anyFanned || (s.Flags[f] & Fanned);
     fanned += (s.Flags[f] & Fanned) ? 1 : 0;
     anyNonConvex = anyNonConvex || (s.Flags[f] & (FrontCellNonConvex | BackCellNonConvex));
   }
   // The walk's loop for cells of planar faces, where few faces are fanned.
   const bool planarLoop = fanned > 0 && fanned <= GPUStructure::PlanarLoopMaxFannedShare * nf;
   const std::string defines = g.ShaderDefines();
-  CHECK(defines.find(std::string("#define FL_HAS_FANS ") + (anyFanned ? "1" : "0") + "\n") != std::string::npos);
+  CHECK(defines.find(std::string("#define FL_HAS_FANS ") + (fanned > 0 ? "1" : "0") + "\n") != std::string::npos);
   CHECK(defines.find(std::string("#define FL_HAS_NON_CONVEX ") + (anyNonConvex ? "1" : "0") + "\n") !=
     std::string::npos);
   CHECK(defines.find(std::string("#define FL_PLANAR_LOOP ") + (planarLoop ? "1" : "0") + "\n") !=
