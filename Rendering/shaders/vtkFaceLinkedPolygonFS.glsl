@@ -76,6 +76,20 @@ vec3 InwardNormalNear(uint f, uint k)
   return WindingAlongNormal(f) ? n : -n;
 }
 
+// One edge (pb, pa) of a polygon in its plane's frame, for the point q:
+// the even-odd rule's crossing, and the distance to the edge.
+void PolygonEdgeStep(vec2 pa, vec2 pb, vec2 q, inout bool inside, inout float best)
+{
+  if ((pa.y > q.y) != (pb.y > q.y) && q.x < (pb.x - pa.x) * (q.y - pa.y) / (pb.y - pa.y) + pa.x)
+  {
+    inside = !inside;
+  }
+  vec2 edge = pb - pa;
+  float len2 = dot(edge, edge);
+  float s = len2 > 0.0 ? clamp(dot(q - pa, edge) / len2, 0.0, 1.0) : 0.0;
+  best = min(best, length(pa + s * edge - q));
+}
+
 // Distance from x to planar face f measured in its plane (normal n): 0 when
 // the projection of x lies inside or on the polygon (even-odd rule), else
 // the distance to the nearest edge; 0 where !wantMiss. And `size`, FaceSize,
@@ -99,78 +113,127 @@ float PolygonMissAndSize(uint f, vec3 n, vec3 x, bool wantMiss, out float size)
     p0 = k == b ? p : p0;
     size = max(size, length(p - p0));
     vec2 pa = vec2(dot(p, U), dot(p, W));
-    if ((pa.y > q.y) != (pb.y > q.y) && q.x < (pb.x - pa.x) * (q.y - pa.y) / (pb.y - pa.y) + pa.x)
-    {
-      inside = !inside;
-    }
-    vec2 edge = pb - pa;
-    float len2 = dot(edge, edge);
-    float s = len2 > 0.0 ? clamp(dot(q - pa, edge) / len2, 0.0, 1.0) : 0.0;
-    best = min(best, length(pa + s * edge - q));
+    PolygonEdgeStep(pa, pb, q, inside, best);
     pb = pa;
   }
   return !wantMiss || inside ? 0.0 : best;
 }
 
-// Mean value coordinates of x on planar face f applied to the point scalars
-// (stable tan(alpha/2) on both sides of pi/2, as in PolygonGeometry.h).
-float FaceScalar(uint f, vec3 x)
+// FaceScalar's cases at a vertex or on an edge of planar face f (frame U,
+// W; x at q; tolerance eps), the first in its order; `otherwise` where
+// none applies (PlanarMissSizeAndScalar).
+float FaceScalarAt(uint f, vec3 U, vec3 W, vec2 q, float eps, float otherwise)
 {
   uint first = VertexBegin(f), end = VertexEnd(f);
-  vec3 n = texelFetch(uFacePlanes, int(f)).xyz;
-  vec3 U, V;
-  PlaneFrame(n, U, V);
-  vec2 q = vec2(dot(x, U), dot(x, V));
-  float scale = 0.0;
-  for (uint k = first; k < end; ++k)
-  {
-    ++gLoopIterations;
-    vec3 p = VertexPoint(k);
-    scale = max(scale, length(vec2(dot(p, U), dot(p, V)) - q));
-  }
-  float eps = 1e-6 * max(scale, 1e-30);
-  float sumW = 0.0, sumWF = 0.0;
-  // tan of the half angle at the last edge (last vertex -> first vertex).
-  vec4 pl = VertexPointAndScalar(end - 1u);
-  vec4 pf = VertexPointAndScalar(first);
-  vec2 sl = vec2(dot(pl.xyz, U), dot(pl.xyz, V)) - q;
-  vec2 sf = vec2(dot(pf.xyz, U), dot(pf.xyz, V)) - q;
-  float tPrev;
-  {
-    float rl = length(sl), rf = length(sf);
-    float a2 = sl.x * sf.y - sl.y * sf.x, d = dot(sl, sf);
-    tPrev = d >= 0.0 ? a2 / (rl * rf + d) : (rl * rf - d) / a2;
-  }
-  // Vertex k + 1 of one turn is vertex k of the next: carried, so that
-  // each turn fetches one point, not two (the same values in the same
-  // order; on llvmpipe a point fetch is most of a turn's cost).
-  vec4 pi = pf;
-  vec2 si = sf;
+  vec4 pi = VertexPointAndScalar(first);
+  vec2 si = vec2(dot(pi.xyz, U), dot(pi.xyz, W)) - q;
   for (uint k = first; k < end; ++k)
   {
     ++gLoopIterations;
     uint k1 = k + 1u < end ? k + 1u : first;
     vec4 pj = VertexPointAndScalar(k1);
-    vec2 sj = vec2(dot(pj.xyz, U), dot(pj.xyz, V)) - q;
+    vec2 sj = vec2(dot(pj.xyz, U), dot(pj.xyz, W)) - q;
     float ri = length(si), rj = length(sj);
     if (ri <= eps)
     {
-      return pi.w; // at a vertex
+      return pi.w;
     }
     float a2 = si.x * sj.y - si.y * sj.x, d = dot(si, sj);
     if (abs(a2) <= eps * (ri + rj) && d < 0.0)
     {
-      return (rj * pi.w + ri * pj.w) / (ri + rj); // on an edge
+      return (rj * pi.w + ri * pj.w) / (ri + rj);
     }
-    float tCur = d >= 0.0 ? a2 / (ri * rj + d) : (ri * rj - d) / a2;
-    float w = (tPrev + tCur) / ri;
-    sumW += w;
-    sumWF += w * pi.w;
-    tPrev = tCur;
     pi = pj;
     si = sj;
   }
-  return abs(sumW) > 1e-30 ? sumWF / sumW : pf.w;
+  return otherwise;
+}
+
+// PolygonMissAndSize (wantMiss) and FaceScalar of planar face f at x from
+// one loop over its vertices, with the same values in the same order: the
+// common crossing asks both of its planar exit (whether its polygon holds
+// the crossing, and the exit's point scalar), and on llvmpipe each loop
+// over a face pays a fetch of an id and a point per vertex, for all 8
+// pixels shaded together. The mean value sum takes vertex k - 1's weight
+// in turn k, once edge (k - 1, k) is known. FaceScalar's cases at a vertex
+// or on an edge need its tolerance, which the loop knows only at its end:
+// where one may apply, within a margin on either side of that tolerance,
+// FaceScalarAt finds it as FaceScalar would (its loop runs once, masked,
+// where no pixel needs it).
+float PlanarMissSizeAndScalar(uint f, vec3 n, vec3 x, out float size, out float scalar)
+{
+  uint b = VertexBegin(f), e = VertexEnd(f);
+  vec3 U, W;
+  PlaneFrame(n, U, W);
+  vec2 q = vec2(dot(x, U), dot(x, W));
+  bool inside = false;
+  float best = Infinity;
+  size = 0.0;
+  vec4 last = VertexPointAndScalar(e - 1u);
+  vec3 p0 = vec3(0.0);
+  vec2 pb = vec2(dot(last.xyz, U), dot(last.xyz, W));
+  // The mean value sums: vertex k - 1's offset from q, its distance, its
+  // scalar; the tan of the half angle at edge (k - 2, k - 1) and at the
+  // last edge (e - 1, b).
+  vec2 sPrev = pb - q;
+  float rPrev = length(sPrev), wPrevScalar = last.w;
+  float tPrev = 0.0, tLast = 0.0, sumW = 0.0, sumWF = 0.0, scale = 0.0, firstScalar = 0.0;
+  // The nearest vertex and the nearest edge crossed between its ends (the
+  // quantities FaceScalar compares with its tolerance).
+  float nearVertex = Infinity, nearEdge = Infinity;
+  for (uint k = b; k < e; ++k)
+  {
+    ++gLoopIterations;
+    vec4 ps = VertexPointAndScalar(k);
+    vec3 p = ps.xyz;
+    p0 = k == b ? p : p0;
+    firstScalar = k == b ? ps.w : firstScalar;
+    size = max(size, length(p - p0));
+    vec2 pa = vec2(dot(p, U), dot(p, W));
+    PolygonEdgeStep(pa, pb, q, inside, best);
+    pb = pa;
+    vec2 sk = pa - q;
+    float r = length(sk);
+    scale = max(scale, r);
+    nearVertex = min(nearVertex, r);
+    float a2 = sPrev.x * sk.y - sPrev.y * sk.x, d = dot(sPrev, sk);
+    nearEdge = d < 0.0 ? min(nearEdge, abs(a2) / (rPrev + r)) : nearEdge;
+    float tCur = d >= 0.0 ? a2 / (rPrev * r + d) : (rPrev * r - d) / a2;
+    if (k == b)
+    {
+      tLast = tCur; // edge (e - 1, b): the first vertex's weight needs it
+    }
+    else
+    {
+      float w = (tPrev + tCur) / rPrev;
+      sumW += w;
+      sumWF += w * wPrevScalar;
+    }
+    tPrev = tCur;
+    sPrev = sk;
+    rPrev = r;
+    wPrevScalar = ps.w;
+  }
+  float w = (tPrev + tLast) / rPrev; // the last vertex's
+  sumW += w;
+  sumWF += w * wPrevScalar;
+  scalar = abs(sumW) > 1e-30 ? sumWF / sumW : firstScalar;
+  float eps = 1e-6 * max(scale, 1e-30);
+  if (min(nearVertex, nearEdge) <= 1.001 * eps)
+  {
+    scalar = FaceScalarAt(f, U, W, q, eps, scalar);
+  }
+  return inside ? 0.0 : best;
+}
+
+// Mean value coordinates of x on planar face f applied to the point scalars
+// (stable tan(alpha/2) on both sides of pi/2, as in PolygonGeometry.h),
+// from the loop the walk's common crossing shares with its polygon test.
+float FaceScalar(uint f, vec3 x)
+{
+  float size, scalar;
+  PlanarMissSizeAndScalar(f, texelFetch(uFacePlanes, int(f)).xyz, x, size, scalar);
+  return scalar;
 }
 
 // --- the watertight ray/triangle test (Module/Watertight.h) ---------------

@@ -25,10 +25,12 @@ struct Candidate
   float T;
   bool Fanned;
   bool OnEdge;
-  // A fanned candidate's point scalar at its crossing, kept for the exit
-  // (CrossingScalar would find the same crossing again).
-  bool HaveFan;
-  float FanScalar;
+  // The point scalar at its crossing, kept for the exit: a fanned
+  // candidate's from its fan test (CrossingScalar would find the same
+  // crossing again), the common crossing's planar nearest one's from its
+  // polygon test (CommonCrossings).
+  bool HaveScalar;
+  float Scalar;
   // A fanned candidate's fan is crossed only the way out of this cell from
   // its test's tFrom on: the cell beyond, entered through it, has no later
   // exit through it (NextCandidate).
@@ -167,6 +169,18 @@ bool NextCandidate(uint entryFace, bool entrySide, vec3 o, vec3 v, float t, floa
   return true;
 }
 
+// Whether a polygon holds a crossing it misses by `miss` (Walker::Holds),
+// from the miss and the face's size; the miss becomes relative to the size.
+bool MissHolds(inout float miss, float size, float vlen, float tol)
+{
+  if (miss == 0.0)
+  {
+    return true;
+  }
+  size = max(size, 1e-30);
+  miss /= size;
+  return miss <= FL_POLYGON_MISS + tol * vlen / size;
+}
 // Whether c's polygon holds its own crossing (Walker::Holds). The miss and
 // the face's size come from one loop over its vertices (Miss and FaceSize
 // give the same values from two).
@@ -175,13 +189,7 @@ bool Holds(Candidate c, vec3 o, vec3 v, float t, float tol, out float miss)
   float size;
   miss = PolygonMissAndSize(c.Face, texelFetch(uFacePlanes, int(c.Face)).xyz, o + max(t, c.T) * v,
     !c.Fanned, size);
-  if (miss == 0.0)
-  {
-    return true;
-  }
-  size = max(size, 1e-30);
-  miss /= size;
-  return miss <= FL_POLYGON_MISS + tol * length(v) / size;
+  return MissHolds(miss, size, length(v), tol);
 }
 
 // ConvexExit's last choice was an interior face that won a tie over a
@@ -424,11 +432,13 @@ void Composite(inout vec4 acc, uint entryFace, bool entrySide, Candidate exit, v
   // same face and point): carried over, so that each face's interpolation
   // runs once per crossing.
   // A fanned exit found by Exit from t - tol carries its crossing's scalar
-  // (that crossing is the nearest ahead of t - tol, so of tExit - tol too).
-  // The others come from one call site in a loop: on llvmpipe each call
-  // site's fan test and polygon loops ran, masked, at every crossing.
-  float fa = entryScalar, fb = exit.FanScalar;
-  bool needEntry = !haveEntryScalar, needExit = !exit.HaveFan;
+  // (that crossing is the nearest ahead of t - tol, so of tExit - tol too),
+  // and the common crossing's planar exit the scalar at its crossing, from
+  // its polygon test. The others come from one call site in a loop: on
+  // llvmpipe each call site's fan test and polygon loops ran, masked, at
+  // every crossing.
+  float fa = entryScalar, fb = exit.Scalar;
+  bool needEntry = !haveEntryScalar, needExit = !exit.HaveScalar;
   while (needEntry || needExit)
   {
     ++gLoopIterations;
@@ -654,12 +664,28 @@ int CommonCrossings(bool fans, vec3 o, vec3 v, float lenScale, float tLow, float
     phase = ScanCell(entryFace, entrySide, o, v, t, tol, false, none, nearest, minT, secondT, count,
       cellFanned, entryFanned, fans);
     float miss;
+#if FL_INTERPOLATION == 2
+    // A planar nearest candidate's polygon test and its point scalar, the
+    // exit's if this step takes it, from one loop (PlanarMissSizeAndScalar):
+    // carried with the candidate as a fanned one carries its fan's.
+    holds = true;
+    if (count > 0 && !nearest.Fanned)
+    {
+      float size, scalar;
+      miss = PlanarMissSizeAndScalar(nearest.Face, texelFetch(uFacePlanes, int(nearest.Face)).xyz,
+        o + max(t, nearest.T) * v, size, scalar);
+      nearest.HaveScalar = true;
+      nearest.Scalar = scalar;
+      holds = !(nonConvex || cellFanned) || MissHolds(miss, size, length(v), tol);
+    }
+#else
     holds = !(nonConvex || (cellFanned && !nearest.Fanned)) || Holds(nearest, o, v, t, tol, miss);
+#endif
     // The point scalars this step may need are planar faces' (a fanned
     // exit carries its own from Exit, except a folded entry fan's later
     // triangle): its composite holds no fan test.
     bool planarScalars = FL_INTERPOLATION != 2 ||
-      ((haveEntryScalar || !entryFanned) && (nearest.HaveFan || !nearest.Fanned));
+      ((haveEntryScalar || !entryFanned) && (nearest.HaveScalar || !nearest.Fanned));
     bool simple = inBudget && phase != 3 && count > 0 && !bounced && !tieEntered && !gCheckFirstSegment &&
       nearest.T > t + tol && (nonConvex || secondT > minT + tol) && holds && planarScalars &&
       (fans || !cellFanned);
@@ -1025,7 +1051,7 @@ bool Walk(vec3 o, vec3 v, float lenScale, float tLow, float tHigh, float tol, in
       if (++zeroSteps > FL_ZERO_STEP_NUDGE_AFTER)
       {
         tExit += float(FL_ZERO_STEP_NUDGE) * tol;
-        exit.HaveFan = false; // its crossing is behind the moved point
+        exit.HaveScalar = false; // its crossing is behind the moved point
         zeroSteps = 0;
         haveEntryScalar = false; // the next entry point moved
       }
