@@ -157,9 +157,9 @@ float FaceScalarAt(uint f, vec3 U, vec3 W, vec2 q, float eps, float otherwise)
 // pixels shaded together. The mean value sum takes vertex k - 1's weight
 // in turn k, once edge (k - 1, k) is known. FaceScalar's cases at a vertex
 // or on an edge need its tolerance, which the loop knows only at its end:
-// where one may apply, within a margin on either side of that tolerance,
-// FaceScalarAt finds it as FaceScalar would (its loop runs once, masked,
-// where no pixel needs it).
+// where one may apply (the nearest vertex or edge within 0.1 % above that
+// tolerance, so that rounding cannot hide one), FaceScalarAt finds it as
+// FaceScalar would (its loop runs once, masked, where no pixel needs it).
 float PlanarMissSizeAndScalar(uint f, vec3 n, vec3 x, out float size, out float scalar)
 {
   uint b = VertexBegin(f), e = VertexEnd(f);
