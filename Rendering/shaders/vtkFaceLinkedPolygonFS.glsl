@@ -136,12 +136,12 @@ float FaceScalarAt(uint f, vec3 U, vec3 W, vec2 q, float eps, float otherwise)
     float ri = length(si), rj = length(sj);
     if (ri <= eps)
     {
-      return pi.w;
+      return pi.w; // at a vertex
     }
     float a2 = si.x * sj.y - si.y * sj.x, d = dot(si, sj);
     if (abs(a2) <= eps * (ri + rj) && d < 0.0)
     {
-      return (rj * pi.w + ri * pj.w) / (ri + rj);
+      return (rj * pi.w + ri * pj.w) / (ri + rj); // on an edge
     }
     pi = pj;
     si = sj;
