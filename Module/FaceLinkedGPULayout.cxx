@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <unordered_map>
 
 namespace facelinked
@@ -20,7 +21,62 @@ std::size_t GPUStructure::Bytes() const
     VertexOffsets.size() * sizeof(std::uint32_t) + VertexIds16.size() * sizeof(std::uint16_t) +
     VertexIds32.size() * sizeof(std::uint32_t) + BrickBases.size() * sizeof(std::uint32_t) +
     Points.size() * sizeof(GPUPoint) + BVHNodes.size() * sizeof(GPUBVHNode) +
-    BVHFaces.size() * sizeof(std::uint32_t);
+    BVHFaces.size() * sizeof(std::uint32_t) + FanRecordPoints.size() * sizeof(GPUPoint);
+}
+
+std::uint32_t GPUStructure::FanCode(std::size_t f) const
+{
+  std::uint32_t bits;
+  std::memcpy(&bits, &Planes[f].D, sizeof bits);
+  return bits - FanRecordBias;
+}
+
+bool AddFanRecords(GPUStructure& g, std::size_t maxBytes)
+{
+  g.FanRecordPoints.clear();
+  g.FanCountBits = 0;
+  std::size_t records = 0;
+  std::uint32_t maxExtra = 0; // vertex count - 3
+  for (std::size_t f = 0; f < g.Links.size(); ++f)
+  {
+    if (g.Links[f].Front & LinkFanned)
+    {
+      const std::uint32_t n = g.VertexEnd(f) - g.VertexBegin(f);
+      if (n < 3u)
+      {
+        return false; // a fan has three vertices at least (not reached: a warp needs four)
+      }
+      records += n;
+      maxExtra = std::max(maxExtra, n - 3u);
+    }
+  }
+  std::uint32_t countBits = 1;
+  while ((1u << countBits) <= maxExtra)
+  {
+    ++countBits;
+  }
+  if (records == 0 || records * sizeof(GPUPoint) > maxBytes ||
+    (static_cast<std::uint64_t>(records) << countBits) >= GPUStructure::FanRecordCodeLimit)
+  {
+    return false;
+  }
+  g.FanRecordPoints.reserve(records);
+  for (std::size_t f = 0; f < g.Links.size(); ++f)
+  {
+    if (g.Links[f].Front & LinkFanned)
+    {
+      const std::uint32_t b = g.VertexBegin(f), e = g.VertexEnd(f);
+      const std::uint32_t code = (static_cast<std::uint32_t>(g.FanRecordPoints.size()) << countBits) | (e - b - 3u);
+      const std::uint32_t bits = code + GPUStructure::FanRecordBias;
+      std::memcpy(&g.Planes[f].D, &bits, sizeof bits);
+      for (std::uint32_t k = b; k < e; ++k)
+      {
+        g.FanRecordPoints.push_back(g.VertexPointId(k));
+      }
+    }
+  }
+  g.FanCountBits = countBits;
+  return true;
 }
 
 std::string GPUStructure::ShaderDefines() const
@@ -37,7 +93,10 @@ std::string GPUStructure::ShaderDefines() const
     "\n#define FL_BRICK_SHIFT " + std::to_string(BrickShift) +
     "\n#define FL_HAS_FANS " + std::string(fanned > 0 ? "1" : "0") +
     "\n#define FL_HAS_NON_CONVEX " + std::string(nonConvex ? "1" : "0") +
-    "\n#define FL_PLANAR_LOOP " + std::string(planarLoop ? "1" : "0") + "\n";
+    "\n#define FL_PLANAR_LOOP " + std::string(planarLoop ? "1" : "0") +
+    "\n#define FL_FAN_RECORDS " + std::string(FanRecords() ? "1" : "0") +
+    "\n#define FL_FAN_COUNT_BITS " + std::to_string(FanCountBits) +
+    "\n#define FL_FAN_RECORD_BIAS " + std::to_string(FanRecordBias) + "\n";
 }
 
 std::uint32_t GPUStructure::Flags(std::size_t f) const

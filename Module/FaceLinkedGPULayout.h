@@ -48,9 +48,10 @@
 //                  its lowest: numberings with locality, such as a block's
 //                  lattice order or a renumbered OpenFOAM mesh. Where none
 //                  fits, the ids stay 32-bit global ids (BrickShift 0, no
-//                  bases). Points are not duplicated per brick, so ids stay
-//                  global and the watertight edge order (Watertight.h)
-//                  holds. Gain: 2 bytes per reference (8 per hexahedral
+//                  bases). Points are not duplicated per brick, so every
+//                  reference to a point reads the same coordinates, which
+//                  the watertight edge order (Watertight.h) compares. Gain:
+//                  2 bytes per reference (8 per hexahedral
 //                  face). Cost: a fetch from a small table per vertex, and
 //                  4 bytes per brick.
 //   uBrickBases    R32UI     per brick, its lowest point id
@@ -58,6 +59,22 @@
 //                  the faces name, in the input's order, or where that has
 //                  too little locality for 16-bit ids, in the order the faces
 //                  first name them (PointIds maps them back to the input)
+// Per vertex reference of a fanned face, only where the mapper's
+// MaximumFanRecordBytes allows (16 bytes; AddFanRecords):
+//   uFanRecords    RGBA32F   a copy of the uPoints texel of each of the
+//                  fanned faces' references, face after face, so that the
+//                  walk's fan test (CrossFanAhead, its most frequent loop)
+//                  fetches one texel per vertex instead of an id and a point,
+//                  and no offsets: the fanned face's plane record then holds
+//                  in its w, as float bits, FanRecordBias + (first record <<
+//                  FanCountBits | vertex count - 3) (FL_FAN_RECORDS,
+//                  FL_FAN_COUNT_BITS). The bias keeps the bits a normal
+//                  float (no denormal a GPU might flush). On llvmpipe every
+//                  fetch is a call that gathers 8 pixels' texels: the flange's
+//                  frames took 11 to 17 % less time, the snappy flange's about
+//                  11 %. Cost: 16 bytes per fanned reference (the flange 48.6 to
+//                  80.3 bytes per face). The edge order needs no ids
+//                  (Watertight.h), so none are fetched there.
 // Per face, only for cell scalars (8 bytes):
 //   uFaceCellValues RG32F    (front cell's value, back cell's value)
 // Boundary BVH, per node (32 bytes) and per boundary face (4 bytes):
@@ -181,6 +198,17 @@ struct GPUStructure
   std::vector<GPUBVHNode> BVHNodes;
   std::vector<std::uint32_t> BVHFaces;
   std::uint32_t MaxFacesPerCell = 0;
+  /// Fan records (AddFanRecords): per fanned face reference, the index of
+  /// its point in Points, face after face; empty where there are none.
+  /// FanCountBits: the bits of the vertex count in a fanned face's plane w.
+  std::vector<std::uint32_t> FanRecordPoints;
+  std::uint32_t FanCountBits = 0;
+  /// Added to a fanned plane's encoded w so that its bits are a normal
+  /// float (2^-126 and up): the first exponent above the denormals.
+  static constexpr std::uint32_t FanRecordBias = 1u << 23;
+  /// The encoded value (before the bias) stays below 2^30: the biased bits
+  /// are then a finite float below 4.
+  static constexpr std::uint32_t FanRecordCodeLimit = 1u << 30;
 
   /// Bytes of the arrays that are always uploaded, per face.
   static constexpr std::size_t FaceBytes = sizeof(GPUFacePlane) + sizeof(GPUFaceLinks);
@@ -223,7 +251,19 @@ struct GPUStructure
   {
     return BrickShift ? BrickBase(k) + VertexIds16[k] : VertexIds32[k];
   }
+  /// A fanned face's first fan record and vertex count, decoded from its
+  /// plane record's w as the shader decodes them (FanRecords only).
+  std::uint32_t FanCode(std::size_t f) const;
+  std::uint32_t FanRecordBegin(std::size_t f) const { return FanCode(f) >> FanCountBits; }
+  std::uint32_t FanRecordCount(std::size_t f) const { return (FanCode(f) & ((1u << FanCountBits) - 1u)) + 3u; }
+  bool FanRecords() const { return FanCountBits > 0; }
 };
+
+/// Adds the fan records (uFanRecords above) where they take at most
+/// maxBytes and their indices fit the plane's w; returns whether it did.
+/// Without them (maxBytes 0, or a mesh beyond that) the fan tests read ids
+/// and points, as every other polygon loop does.
+bool AddFanRecords(GPUStructure& g, std::size_t maxBytes);
 
 /// The boundary faces as triangles, for the mapper's rasterized entries:
 /// a fanned face's fan (its centre, each edge), a planar face's fan from its

@@ -12,8 +12,22 @@
 // c*d - a*b are exact negatives, but a compiler that fuses a multiply into
 // the subtraction (GPU shaders do) rounds the two differently, and a ray
 // through the edge can then miss both triangles. Computing the function
-// always for (lower point id, higher point id) and negating it for the
-// other direction makes the two triangles see the one value.
+// always from the edge's first point, in an order both triangles agree on,
+// and negating it for the other direction makes the two triangles see the
+// one value.
+//
+// The order: a fan's centre first (its spokes belong to its own triangles
+// only), else the point whose coordinates in the ray's frame are
+// lexicographically lower (x, then y, then z). Both triangles of an edge
+// hold the same two points, transformed by the same ray, so they agree; and
+// the order needs nothing but the points, so that the GPU's fan test can
+// read a fan's points from records of their own without their ids
+// (FaceLinkedGPULayout.h: uFanRecords). Only two distinct points that round
+// to one point of the ray's frame (an edge shorter than the rounding, which
+// the ray would have to pass exactly) tie; there neither comes first, and
+// the two triangles may round that edge differently. (Until 2026-12-24 the
+// order was that of the point ids: the same guarantee, but every fan vertex
+// cost an id fetch on the GPU.)
 #ifndef FaceLinkedWatertight_h
 #define FaceLinkedWatertight_h
 
@@ -60,8 +74,9 @@ struct WatertightRay
   }
 };
 
-/// A vertex of a triangle in the ray's frame, with the id that orders its
-/// edges (point ids; a fan centre takes -1, below every point).
+/// A vertex of a triangle in the ray's frame. Id: -1 for a fan's centre,
+/// which orders first on each of its edges; else the point's id (not used
+/// by the order, kept for the callers' bookkeeping).
 template <typename Real>
 struct WatertightVertex
 {
@@ -69,12 +84,23 @@ struct WatertightVertex
   std::int64_t Id;
 };
 
-/// The edge function of the directed edge a -> b, evaluated for (lower id,
-/// higher id) and negated for the other direction.
+/// Whether a comes first on the edge (a, b): the order above.
+template <typename Real>
+bool EdgeFirst(const WatertightVertex<Real>& a, const WatertightVertex<Real>& b)
+{
+  if (a.Id < 0 || b.Id < 0)
+  {
+    return a.Id < 0 && b.Id >= 0;
+  }
+  return a.P.x < b.P.x || (a.P.x == b.P.x && (a.P.y < b.P.y || (a.P.y == b.P.y && a.P.z < b.P.z)));
+}
+
+/// The edge function of the directed edge a -> b, evaluated from the
+/// edge's first point (EdgeFirst) and negated for the other direction.
 template <typename Real>
 Real EdgeFunction(const WatertightVertex<Real>& a, const WatertightVertex<Real>& b)
 {
-  if (a.Id < b.Id)
+  if (EdgeFirst(a, b))
   {
     return b.P.x * a.P.y - b.P.y * a.P.x;
   }

@@ -242,9 +242,13 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkMTimeType ScalarsTime = 0;
   bool PointScalars = true;
   bool PackedForPoints = true;
+  vtkIdType PackedForFanRecordBytes = 0;
   double ScalarShift = 0.0, ScalarScale = 1.0;
   std::string LastModeWarning, LastInputWarning;
   GPUBuffer PointBuffer, CellValues;
+  // Fan records (FaceLinkedGPULayout.h: uFanRecords): a copy of the points
+  // of the fanned faces' references, written with each scalar array.
+  GPUBuffer FanRecords;
   // Transfer function table, over the functions' node range.
   vtkMTimeType TransferTime = 0;
   vtkVolumeProperty* TransferFor = nullptr;
@@ -569,7 +573,7 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   vtkInternals& in = *this->Internals;
   for (GPUBuffer* b : { &in.Planes, &in.Links, &in.VertexOffsets, &in.VertexIds, &in.BrickBases,
          &in.BVHNodes, &in.BVHFaces,
-         &in.PointBuffer, &in.CellValues, &in.OpacityPrefix, &in.OpticalX, &in.OpticalY })
+         &in.PointBuffer, &in.CellValues, &in.FanRecords, &in.OpacityPrefix, &in.OpticalX, &in.OpticalY })
   {
     b->Release(w);
   }
@@ -608,6 +612,7 @@ void vtkFaceLinkedVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   in.TransferFor = nullptr;
   in.DepthSize[0] = in.DepthSize[1] = 0;
   this->GPUMemoryBytes = 0;
+  this->LastFanRecordBytes = 0;
   in.GridBytes = 0;
 }
 
@@ -620,7 +625,8 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   const vtkMTimeType meshTime = grid->GetMeshMTime();
   const bool sameMesh = this->GeometryFor == grid && this->GeometryTime >= meshTime &&
     this->GeometryPoints == grid->GetPoints() && this->GeometryCells == grid->GetCells();
-  if (sameMesh && this->GeometryOnGPU && this->PackedForPoints == pointScalars)
+  if (sameMesh && this->GeometryOnGPU && this->PackedForPoints == pointScalars &&
+    this->PackedForFanRecordBytes == self->MaximumFanRecordBytes)
   {
     return true;
   }
@@ -640,7 +646,9 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   {
     return false;
   }
+  facelinked::AddFanRecords(this->Packed, static_cast<std::size_t>(self->MaximumFanRecordBytes));
   this->PackedForPoints = pointScalars;
+  this->PackedForFanRecordBytes = self->MaximumFanRecordBytes;
   this->LayoutDefines = this->Packed.ShaderDefines();
   this->FaceSize = static_cast<int>(this->Packed.FaceSize);
   this->BrickShift = static_cast<int>(this->Packed.BrickShift);
@@ -744,6 +752,16 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadScalars(vtkFaceLinkedVolumeM
   {
     return false;
   }
+  std::vector<facelinked::GPUPoint> fanRecords(this->Packed.FanRecordPoints.size());
+  for (std::size_t i = 0; i < fanRecords.size(); ++i)
+  {
+    fanRecords[i] = pts[this->Packed.FanRecordPoints[i]];
+  }
+  if (!this->FanRecords.Upload(rw, fanRecords, 4, VTK_FLOAT, GL_RGBA32F, error, "fan records", limit))
+  {
+    return false;
+  }
+  self->LastFanRecordBytes = static_cast<vtkIdType>(fanRecords.size() * sizeof(facelinked::GPUPoint));
   std::vector<float> cellValues;
   if (!pointScalars)
   {
@@ -864,7 +882,8 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadTransferFunction(vtkFaceLink
   }
   this->GridBytes = this->Planes.Bytes + this->Links.Bytes + this->VertexOffsets.Bytes +
     this->VertexIds.Bytes + this->BrickBases.Bytes +
-    this->BVHNodes.Bytes + this->BVHFaces.Bytes + this->PointBuffer.Bytes + this->CellValues.Bytes;
+    this->BVHNodes.Bytes + this->BVHFaces.Bytes + this->PointBuffer.Bytes + this->CellValues.Bytes +
+    (this->Packed.FanRecords() ? this->FanRecords.Bytes : 0);
   self->GPUMemoryBytes = static_cast<vtkIdType>(this->GridBytes + this->HintBytes) +
     16 * self->TransferFunctionSize + static_cast<vtkIdType>(this->OpacityPrefix.Bytes);
   self->NumberOfPreIntegrationNodes = preIntegrated ? static_cast<int>(this->Optical.X.size()) : 0;
@@ -1089,6 +1108,7 @@ vtkShaderProgram* vtkFaceLinkedVolumeMapper::vtkInternals::PrepareRayPass(
     { "uVertexOffsets", this->FaceSize == 0 ? this->VertexOffsets.Texture.GetPointer() : nullptr },
     { "uBrickBases", this->BrickShift > 0 && this->BrickShift < 31 ? this->BrickBases.Texture.GetPointer() : nullptr },
     { "uPoints", this->PointBuffer.Texture }, { "uFaceCellValues", this->CellValues.Texture },
+    { "uFanRecords", this->Packed.FanRecords() ? this->FanRecords.Texture.GetPointer() : nullptr },
     { "uBVHNodes", this->BVHNodes.Texture }, { "uBVHFaces", this->BVHFaces.Texture },
     { "uTransferFunction", this->TransferTexture }, { "uOpaqueDepth", this->DepthTexture },
     { "uOpacityPrefix", this->OpacityPrefix.Texture },
@@ -1825,5 +1845,7 @@ void vtkFaceLinkedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "LastNumberOfPasses: " << this->LastNumberOfPasses << "\n";
   os << indent << "RasterizedEntries: " << this->RasterizedEntries << "\n";
   os << indent << "GPUMemoryBytes: " << this->GPUMemoryBytes << "\n";
+  os << indent << "MaximumFanRecordBytes: " << this->MaximumFanRecordBytes << "\n";
+  os << indent << "LastFanRecordBytes: " << this->LastFanRecordBytes << "\n";
   os << indent << "LastError: " << this->LastError << "\n";
 }

@@ -196,6 +196,23 @@ public:
 
   ///@{
   /**
+   * GPU memory the fan records may take, in bytes (default 64 MiB; 0: no
+   * fan records). A warped face is crossed as a fan of triangles; its fan
+   * record copies the point (16 bytes) of each of its vertices, so that the
+   * ray's fan test reads one texel per vertex instead of a vertex id and a
+   * point. On Mesa's llvmpipe that made the warped flanges' frames 11 to 17 %
+   * faster, for 16 bytes per fanned vertex (the flange: 48.6 to 80.3 GPU
+   * bytes per face). A grid whose records would take more does without
+   * them, with the same pictures. LastFanRecordBytes: what the last upload
+   * holds (0: none).
+   */
+  vtkSetClampMacro(MaximumFanRecordBytes, vtkIdType, 0, VTK_ID_MAX);
+  vtkGetMacro(MaximumFanRecordBytes, vtkIdType);
+  vtkGetMacro(LastFanRecordBytes, vtkIdType);
+  ///@}
+
+  ///@{
+  /**
    * Entries of the transfer-function table (default 1024).
    */
   vtkSetClampMacro(TransferFunctionSize, int, 2, 65536);
@@ -336,6 +353,8 @@ protected:
   int TransferFunctionSize = 1024;
   int MaximumNumberOfCrossings = 16384; // FaceLinkedConstants.h: DefaultMaximumCrossings
   int MaximumTextureBufferTexels = 0;
+  vtkIdType MaximumFanRecordBytes = vtkIdType(64) << 20; // FaceLinkedGPULayout.h: uFanRecords
+  vtkIdType LastFanRecordBytes = 0;
   vtkIdType GPUMemoryBytes = 0;
   int NumberOfPreIntegrationNodes = 0;
   int LoopBudget = 0;

@@ -268,14 +268,24 @@ vec3 WatertightTransform(vec3 p)
     gRayShear.z * q[gRayAxes.z]);
 }
 
-// The edge function of the directed edge a -> b, evaluated for (lower id,
-// higher id) and negated for the other direction: the two triangles of an
+// Whether a comes first on the edge (a, b) (Watertight.h: EdgeFirst): a
+// fan's centre (id -1) first, else the point lexicographically lower in the
+// ray's frame. The order needs no id: any id >= 0 serves for a point.
+bool EdgeFirst(vec3 a, int ia, vec3 b, int ib)
+{
+  if (ia < 0 || ib < 0)
+  {
+    return ia < 0 && ib >= 0;
+  }
+  return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
+}
+
+// The edge function of the directed edge a -> b, evaluated from the edge's
+// first point and negated for the other direction: the two triangles of an
 // edge see one value, whatever the compiler fuses (Watertight.h says why).
-// A fan centre has id -1 (below every point): ids are passed as int with
-// -1 for the centre.
 float EdgeFunction(vec3 a, int ia, vec3 b, int ib)
 {
-  return ia < ib ? b.x * a.y - b.y * a.x : -(a.x * b.y - a.y * b.x);
+  return EdgeFirst(a, ia, b, ib) ? b.x * a.y - b.y * a.x : -(a.x * b.y - a.y * b.x);
 }
 
 // The crossing of the ray with a fanned face (walk::FanCrossing).
@@ -386,6 +396,17 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
   return ahead.Hit ? ahead : behind;
 }
 
+// Fan vertex k of CrossFanAhead: a fan record (FL_FAN_RECORDS), else
+// reference k's point, each with its scalar.
+vec4 FanVertex(uint k)
+{
+#if FL_FAN_RECORDS == 1
+  return FanRecord(k);
+#else
+  return VertexPointAndScalar(k);
+#endif
+}
+
 // CrossFan's nearest crossing at or after tFrom only, what an exit needs
 // (Walker::Exit takes a fan only ahead): the same triangles in the same
 // order, so the same crossing, without the slot for one behind. Each spoke
@@ -395,27 +416,35 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
 // is saved; this is the walk's most frequent loop. `scalar`: FanScalar of
 // the crossing, from the point scalars the loop fetches with the points
 // anyway (the same sum in the same order), so that an exit's scalar needs
-// no second loop over the face. `centre`: the fan's centre, from the
-// plane record Exit has fetched. `crossedBack`: whether a triangle is
+// no second loop over the face. `record`: the face's plane record, which
+// Exit has fetched: the fan's centre and, with fan records, where its
+// records are. `crossedBack`: whether a triangle is
 // crossed the other way at or after tFrom (what the cell beyond asks of
 // its entry fan, from later on: where none is, it need not test the fan
 // again).
-FanCrossing CrossFanAhead(uint f, vec3 centre, int direction, float tFrom, out float scalar,
+FanCrossing CrossFanAhead(uint f, vec4 record, int direction, float tFrom, out float scalar,
   out bool crossedBack)
 {
   FanCrossing ahead = FanCrossing(false, false, 0.0, vec3(0.0), 0u);
   crossedBack = false;
   float det0 = 1.0;
+#if FL_FAN_RECORDS == 1
+  // The fan's points from its records, in the order of its references: k
+  // counts records here, and the crossing's Vertex is a record (the walk
+  // does not read it; CrossFan's, which FanScalar reads, is a reference).
+  uint b = FanRecordBegin(record), e = b + FanRecordCount(record);
+#else
   uint b = VertexBegin(f), e = VertexEnd(f);
-  vec3 c = WatertightTransform(centre);
-  vec4 pb = VertexPointAndScalar(b);
+#endif
+  vec3 c = WatertightTransform(record.xyz);
+  vec4 pb = FanVertex(b);
   vec3 p = WatertightTransform(pb.xyz);
-  int ip = int(VertexPointId(b));
+  int ip = 0; // the edge order needs no ids (EdgeFirst)
   vec3 p0 = p;
   int ip0 = ip;
   float sum = pb.w, sp = pb.w; // the scalars' sum, vertex k's scalar
   float sk = 0.0, sk1 = 0.0;   // the crossed triangle's vertex scalars
-  // EdgeFunction(c, -1, p, ip): the centre's id is below every point's.
+  // EdgeFunction(c, -1, p, ip): the centre comes first on its spokes.
   float first = p.x * c.y - p.y * c.x;
   float spokeP = first;
   // The triangles (centre, k, k + 1) up to the last vertex, then the one
@@ -424,9 +453,9 @@ FanCrossing CrossFanAhead(uint f, vec3 centre, int direction, float tFrom, out f
   for (uint k = b; k + 1u < e; ++k)
   {
     ++gLoopIterations;
-    vec4 qs = VertexPointAndScalar(k + 1u);
+    vec4 qs = FanVertex(k + 1u);
     vec3 q = WatertightTransform(qs.xyz);
-    int iq = int(VertexPointId(k + 1u));
+    int iq = 0;
     float spokeQ = q.x * c.y - q.y * c.x;
     sum += qs.w;
     FanTriangleHit h = FanTriangleAhead(c, p, ip, q, iq, spokeP, spokeQ, direction, tFrom);

@@ -8,6 +8,9 @@ uniform samplerBuffer uFacePlanes;     // plane (n, d); a fanned face: its fan's
 uniform usamplerBuffer uFaceLinks;     // front word, back word: link and flags
 uniform usamplerBuffer uVertexIds;     // point ids, 16 or 32 bits, FL_IDS_PER_TEXEL (1 or 4) per texel
 uniform samplerBuffer uPoints;          // (x, y, z, normalised point scalar)
+#if FL_FAN_RECORDS == 1
+uniform samplerBuffer uFanRecords;     // per fanned face reference, its uPoints texel
+#endif
 // The layout's variants are #defines (GPUStructure::ShaderDefines):
 // FL_FACE_SIZE, the vertices of every face (0: they differ, and offsets are
 // stored), FL_BRICK_SHIFT (0: 32-bit ids; 31: 16-bit ids in one brick
@@ -73,6 +76,15 @@ vec4 PlaneTowards(uint f, bool front)
 }
 
 vec3 FanCentre(uint f) { return texelFetch(uFacePlanes, int(f)).xyz; }
+
+#if FL_FAN_RECORDS == 1
+// A fanned face's first fan record and its vertex count, from the w of its
+// plane record (GPUStructure::FanCode).
+uint FanCode(vec4 record) { return floatBitsToUint(record.w) - uint(FL_FAN_RECORD_BIAS); }
+uint FanRecordBegin(vec4 record) { return FanCode(record) >> uint(FL_FAN_COUNT_BITS); }
+uint FanRecordCount(vec4 record) { return (FanCode(record) & ((1u << uint(FL_FAN_COUNT_BITS)) - 1u)) + 3u; }
+vec4 FanRecord(uint r) { return texelFetch(uFanRecords, int(r)); }
+#endif
 
 #if FL_FACE_SIZE > 0
 uint VertexBegin(uint f) { return uint(FL_FACE_SIZE) * f; }

@@ -65,7 +65,7 @@ bool Exit(uint f, uvec2 links, bool side, vec3 o, vec3 v, float tFrom, out float
     // Leaving the cell: against the normal towards it.
     int towardsCell = (LinksWindingAlongNormal(links) ? 1 : -1) * (side ? 1 : -1);
     // A fan only ahead (Walker::Exit says why).
-    fan = CrossFanAhead(f, record.xyz, -towardsCell, tFrom, fanScalar, crossedBack);
+    fan = CrossFanAhead(f, record, -towardsCell, tFrom, fanScalar, crossedBack);
     s = fan.T;
     onEdge = fan.OnEdge;
     return fan.Hit;

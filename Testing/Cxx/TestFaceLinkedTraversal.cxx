@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <random>
 #include <string>
@@ -422,6 +423,47 @@ int RunCompactLayout()
   CHECK(without > 0);
   CHECK(failed == 0);
   CHECK(differ == 0);
+
+  // Fan records (AddFanRecords): a limit below their size leaves the layout
+  // as it was; with room, each fanned face's records are its points in the
+  // order of its references, and its plane's w decodes to where they are,
+  // as bits of a normal float.
+  std::size_t references = 0;
+  for (std::size_t f = 0; f < all.Links.size(); ++f)
+  {
+    references += (all.Links[f].Front & LinkFanned) ? all.VertexEnd(f) - all.VertexBegin(f) : 0;
+  }
+  GPUStructure records = all;
+  CHECK(!AddFanRecords(records, 16 * references - 1));
+  CHECK(records.FanRecordPoints.empty() && !records.FanRecords());
+  CHECK(std::memcmp(records.Planes.data(), all.Planes.data(), all.Planes.size() * sizeof(GPUFacePlane)) == 0);
+  CHECK(AddFanRecords(records, 16 * references));
+  CHECK(records.FanRecords() && records.FanRecordPoints.size() == references);
+  CHECK(records.Bytes() == all.Bytes() + 16 * references);
+  int wrong = 0;
+  std::size_t next = 0;
+  for (std::size_t f = 0; f < all.Links.size(); ++f)
+  {
+    const GPUFacePlane &p = records.Planes[f], &q = all.Planes[f];
+    if (!(all.Links[f].Front & LinkFanned))
+    {
+      wrong += std::memcmp(&p, &q, sizeof p) != 0 ? 1 : 0;
+      continue;
+    }
+    const std::uint32_t b = all.VertexBegin(f), n = all.VertexEnd(f) - b;
+    wrong += p.Nx != q.Nx || p.Ny != q.Ny || p.Nz != q.Nz ? 1 : 0; // the centre stays
+    wrong += !std::isnormal(p.D) || p.D >= 4.0f ? 1 : 0;
+    wrong += records.FanRecordBegin(f) != next || records.FanRecordCount(f) != n ? 1 : 0;
+    for (std::uint32_t i = 0; i < n; ++i)
+    {
+      wrong += records.FanRecordPoints[next + i] != all.VertexPointId(b + i) ? 1 : 0;
+    }
+    next += n;
+  }
+  std::cout << "fan records: " << references << " references of " << fanned << " fanned faces, "
+            << 16.0 * static_cast<double>(references) / static_cast<double>(all.Links.size())
+            << " bytes per face more, " << wrong << " wrong\n";
+  CHECK(wrong == 0);
   return 0;
 }
 

@@ -1162,6 +1162,34 @@ def test_transparent_cell_skipping_changes_nothing(interpolation, integration):
     assert (images[0].max(axis=2) > 0.2).sum() > 50  # the upper half is visible
 
 
+def test_fan_records_change_the_memory_not_the_picture():
+    """Fan records (MaximumFanRecordBytes; FaceLinkedGPULayout.h:
+    uFanRecords) copy the points of the fanned faces' vertices so that the
+    fan test fetches one texel per vertex: the same picture to the bit, in
+    point and cell mode, with and without them and where a limit below
+    their size leaves them out; the bytes they take are 16 per fanned
+    vertex and show in GetBytesPerFace."""
+    grid = M.perturbed_hex_block(6, 0.25, seed=2, move_boundary=True)
+    faces = build(grid)[0].GetNumberOfFaces()
+    for array, assoc in (("pscalar", "point"), ("cscalar", "cell")):
+        out, prop, ren = default_scene(grid, array, assoc)
+        img, mapper, win = scene.gpu_image(out, ren, prop, 96, 96, array, assoc)
+        on_bytes, on_per_face = mapper.GetLastFanRecordBytes(), mapper.GetBytesPerFace()
+        assert on_bytes > 0 and on_bytes % 16 == 0, on_bytes
+        pictures = {"with": img}
+        for label, limit in (("without", 0), ("limit below their size", on_bytes - 1)):
+            mapper.SetMaximumFanRecordBytes(limit)
+            win.Render()
+            assert not mapper.GetLastError(), mapper.GetLastError()
+            assert mapper.GetLastFanRecordBytes() == 0, label
+            assert abs((on_per_face - mapper.GetBytesPerFace()) * faces - on_bytes) < 1e-6 * on_bytes, label
+            pictures[label] = scene.grab_rgb(win)
+        assert mapper.GetNumberOfIncompleteRays() == 0
+        for label, picture in pictures.items():
+            assert np.array_equal(picture, img), (assoc, label)
+        assert (np.abs(img - np.array(ren.GetBackground())).max(axis=2) > 0.05).sum() > 500  # it shows
+
+
 def test_mode_fallback_and_bytes_per_face():
     """A mode the scalars cannot serve falls back to the automatic one with a
     warning; cell-constant uploads fewer bytes per face than the point modes,
