@@ -242,7 +242,7 @@ struct vtkFaceLinkedVolumeMapper::vtkInternals
   vtkMTimeType ScalarsTime = 0;
   bool PointScalars = true;
   bool PackedForPoints = true;
-  vtkIdType PackedForFanRecordBytes = 0;
+  std::size_t PackedForFanRecordBytes = 0;
   double ScalarShift = 0.0, ScalarScale = 1.0;
   std::string LastModeWarning, LastInputWarning;
   GPUBuffer PointBuffer, CellValues;
@@ -625,8 +625,12 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   const vtkMTimeType meshTime = grid->GetMeshMTime();
   const bool sameMesh = this->GeometryFor == grid && this->GeometryTime >= meshTime &&
     this->GeometryPoints == grid->GetPoints() && this->GeometryCells == grid->GetCells();
+  // Fan records are a speed-up, not a need: they take at most what the
+  // setting and one texture buffer allow, else the grid goes without.
+  const std::size_t fanRecordBytes = std::min(static_cast<std::size_t>(self->MaximumFanRecordBytes),
+    TexelLimit(self->MaximumTextureBufferTexels) * sizeof(facelinked::GPUPoint));
   if (sameMesh && this->GeometryOnGPU && this->PackedForPoints == pointScalars &&
-    this->PackedForFanRecordBytes == self->MaximumFanRecordBytes)
+    this->PackedForFanRecordBytes == fanRecordBytes)
   {
     return true;
   }
@@ -646,9 +650,9 @@ bool vtkFaceLinkedVolumeMapper::vtkInternals::UploadGrid(vtkFaceLinkedVolumeMapp
   {
     return false;
   }
-  facelinked::AddFanRecords(this->Packed, static_cast<std::size_t>(self->MaximumFanRecordBytes));
+  facelinked::AddFanRecords(this->Packed, fanRecordBytes);
   this->PackedForPoints = pointScalars;
-  this->PackedForFanRecordBytes = self->MaximumFanRecordBytes;
+  this->PackedForFanRecordBytes = fanRecordBytes;
   this->LayoutDefines = this->Packed.ShaderDefines();
   this->FaceSize = static_cast<int>(this->Packed.FaceSize);
   this->BrickShift = static_cast<int>(this->Packed.BrickShift);

@@ -200,10 +200,11 @@ public:
    * fan records). A warped face is crossed as a fan of triangles; its fan
    * record copies the point (16 bytes) of each of its vertices, so that the
    * ray's fan test reads one texel per vertex instead of a vertex id and a
-   * point. On Mesa's llvmpipe that made the warped flanges' frames 11 to 17 %
+   * point. On Mesa's llvmpipe that made the flange's frames 7 to 18 %
    * faster, for 16 bytes per fanned vertex (the flange: 48.6 to 80.3 GPU
-   * bytes per face). A grid whose records would take more does without
-   * them, with the same pictures. LastFanRecordBytes: what the last upload
+   * bytes per face). A grid whose records would take more, or more texels
+   * than one texture buffer holds (MaximumTextureBufferTexels), does
+   * without them, with the same pictures. LastFanRecordBytes: what the last upload
    * holds (0: none).
    */
   vtkSetClampMacro(MaximumFanRecordBytes, vtkIdType, 0, VTK_ID_MAX);
