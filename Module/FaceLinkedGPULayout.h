@@ -10,7 +10,8 @@
 //   uFacePlanes    RGBA32F   (n.x, n.y, n.z, d)     plane towards the front cell;
 //                            for a fanned face (the front word's fanned bit)
 //                            instead its fan's centre (x, y, z, 0): a fan
-//                            needs no plane
+//                            needs no plane; with fan records, w says
+//                            where its records are (uFanRecords below)
 //   uFaceLinks     RG32UI    (front word, back word): each word is a link
 //                  (the next face of the cell on that side, LinkBits bits;
 //                  LinkNone on the back of a boundary face) and three flag
@@ -71,10 +72,11 @@
 //                  FL_FAN_COUNT_BITS). The bias keeps the bits a normal
 //                  float (no denormal a GPU might flush). On llvmpipe every
 //                  fetch is a call that gathers 8 pixels' texels: the flange's
-//                  frames took 11 to 17 % less time, the snappy flange's about
-//                  11 %. Cost: 16 bytes per fanned reference (the flange 48.6 to
-//                  80.3 bytes per face). The edge order needs no ids
-//                  (Watertight.h), so none are fetched there.
+//                  frames took 7 to 18 % less time (docs/gpu.md). Cost: 16
+//                  bytes per fanned reference (the flange 48.6 to 80.3 bytes
+//                  per face). The edge order needs no ids (Watertight.h), so
+//                  none are fetched there. The float twin reads the same
+//                  points through the ids.
 // Per face, only for cell scalars (8 bytes):
 //   uFaceCellValues RG32F    (front cell's value, back cell's value)
 // Boundary BVH, per node (32 bytes) and per boundary face (4 bytes):

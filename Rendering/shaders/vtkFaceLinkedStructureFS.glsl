@@ -4,7 +4,7 @@
 // accessors read them in C++ for FaceLinkedFloatTracer's view
 // (Module/FaceLinkedFloatTracer.cxx). Part of vtkFaceLinkedVolumeMapperFS.glsl.
 
-uniform samplerBuffer uFacePlanes;     // plane (n, d); a fanned face: its fan's centre
+uniform samplerBuffer uFacePlanes;     // plane (n, d); a fanned face: its fan's centre (w: FanCode)
 uniform usamplerBuffer uFaceLinks;     // front word, back word: link and flags
 uniform usamplerBuffer uVertexIds;     // point ids, 16 or 32 bits, FL_IDS_PER_TEXEL (1 or 4) per texel
 uniform samplerBuffer uPoints;          // (x, y, z, normalised point scalar)
