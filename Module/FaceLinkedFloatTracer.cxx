@@ -56,7 +56,6 @@ public:
     const GPUPoint& p = G.Points[G.VertexPointId(static_cast<std::size_t>(k))];
     return { p.X, p.Y, p.Z };
   }
-  std::int64_t VertexPointId(std::int64_t k) const { return G.VertexPointId(static_cast<std::size_t>(k)); }
   glm::vec3 FanCentre(FaceId f) const { return { G.Planes[f].Nx, G.Planes[f].Ny, G.Planes[f].Nz }; }
   std::int64_t Cell(FaceId f, Side s) const { return S.Cell(f, s); }
   // The float BVH, its boxes padded as the shader pads them.

@@ -58,7 +58,6 @@ public:
   std::int64_t VertexBegin(FaceId f) const { return S.VertexOffsets[f]; }
   std::int64_t VertexEnd(FaceId f) const { return S.VertexOffsets[f + 1]; }
   glm::dvec3 VertexPoint(std::int64_t k) const { return T.LocalPoints[static_cast<std::size_t>(S.VertexIds[k])]; }
-  std::int64_t VertexPointId(std::int64_t k) const { return S.VertexIds[k]; }
   glm::dvec3 FanCentre(FaceId f) const { return T.FanCentre(f); }
   std::int64_t Cell(FaceId f, Side s) const { return S.Cell(f, s); }
   template <typename Visit>
@@ -208,11 +207,11 @@ int FaceLinkedTracer::BoundaryWinding(const glm::dvec3& p, const glm::dvec3& d) 
       // The face as a fan around its vertex average, in its stored winding;
       // inward = +1 when that winding's normal points into the mesh.
       const int inward = (S.Flags[f] & WindingAlongNormal) ? 1 : -1;
-      const WatertightVertex<double> c{ ray.Transform(FanCentre(f)), -1 };
+      const WatertightVertex<double> c{ ray.Transform(FanCentre(f)), true };
       verts.clear();
       for (std::int64_t k = S.VertexOffsets[f]; k < S.VertexOffsets[f + 1]; ++k)
       {
-        verts.push_back({ ray.Transform(LocalPoints[S.VertexIds[k]]), S.VertexIds[k] });
+        verts.push_back({ ray.Transform(LocalPoints[S.VertexIds[k]]) });
       }
       for (std::size_t i = 0; i < verts.size(); ++i)
       {

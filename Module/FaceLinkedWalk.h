@@ -314,12 +314,12 @@ void ForEachFanCrossing(const View& view, const WatertightRay<Real>& ray, FaceId
   WalkCounters* counters, Hit&& hit)
 {
   const std::int64_t b = view.VertexBegin(f), e = view.VertexEnd(f);
-  const WatertightVertex<Real> c{ ray.Transform(view.FanCentre(f)), -1 };
-  WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b)), view.VertexPointId(b) };
+  const WatertightVertex<Real> c{ ray.Transform(view.FanCentre(f)), true };
+  WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b)) };
   for (std::int64_t k = b; k < e; ++k)
   {
     const std::int64_t k1 = k + 1 < e ? k + 1 : b;
-    const WatertightVertex<Real> q{ ray.Transform(view.VertexPoint(k1)), view.VertexPointId(k1) };
+    const WatertightVertex<Real> q{ ray.Transform(view.VertexPoint(k1)) };
     const TriangleHit<Real> h = IntersectTriangle(c, p, q);
     if (counters)
     {
@@ -394,14 +394,14 @@ bool CrossPlanarFace(const View& view, const Vec3<Real>& o, const Vec3<Real>& v,
   {
     return false; // no polygon (a layout without it never asks)
   }
-  const WatertightVertex<Real> a{ ray.Transform(view.VertexPoint(b)), view.VertexPointId(b) };
-  WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b + 1)), view.VertexPointId(b + 1) };
+  const WatertightVertex<Real> a{ ray.Transform(view.VertexPoint(b)) };
+  WatertightVertex<Real> p{ ray.Transform(view.VertexPoint(b + 1)) };
   int winding = 0;
   // The range of the vertices' t (z in the ray's frame), see below.
   Real zLo = std::min(a.P.z, p.P.z), zHi = std::max(a.P.z, p.P.z);
   for (std::int64_t k = b + 1; k + 1 < e; ++k)
   {
-    const WatertightVertex<Real> q{ ray.Transform(view.VertexPoint(k + 1)), view.VertexPointId(k + 1) };
+    const WatertightVertex<Real> q{ ray.Transform(view.VertexPoint(k + 1)) };
     zLo = std::min(zLo, q.P.z);
     zHi = std::max(zHi, q.P.z);
     const TriangleHit<Real> h = IntersectTriangle(a, p, q);

@@ -74,23 +74,22 @@ struct WatertightRay
   }
 };
 
-/// A vertex of a triangle in the ray's frame. Id: -1 for a fan's centre,
-/// which orders first on each of its edges; else the point's id (not used
-/// by the order, kept for the callers' bookkeeping).
+/// A vertex of a triangle in the ray's frame. Centre: a fan's centre, which
+/// orders first on each of its edges (the order needs nothing else).
 template <typename Real>
 struct WatertightVertex
 {
   glm::vec<3, Real, glm::defaultp> P;
-  std::int64_t Id;
+  bool Centre = false;
 };
 
 /// Whether a comes first on the edge (a, b): the order above.
 template <typename Real>
 bool EdgeFirst(const WatertightVertex<Real>& a, const WatertightVertex<Real>& b)
 {
-  if (a.Id < 0 || b.Id < 0)
+  if (a.Centre || b.Centre)
   {
-    return a.Id < 0 && b.Id >= 0;
+    return a.Centre && !b.Centre;
   }
   return a.P.x < b.P.x || (a.P.x == b.P.x && (a.P.y < b.P.y || (a.P.y == b.P.y && a.P.z < b.P.z)));
 }

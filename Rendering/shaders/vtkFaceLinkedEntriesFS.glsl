@@ -18,16 +18,14 @@ float FanEntryAfter(uint f, int direction, float tMin, float prevT, uint prevFac
   uint b = VertexBegin(f), e = VertexEnd(f);
   vec3 c = WatertightTransform(FanCentre(f));
   vec3 p = WatertightTransform(VertexPoint(b));
-  int ip = int(VertexPointId(b));
   for (uint k = b; k < e; ++k)
   {
     ++gLoopIterations;
     uint k1 = k + 1u < e ? k + 1u : b;
     vec3 q = WatertightTransform(VertexPoint(k1));
-    int iq = int(VertexPointId(k1));
-    float u = EdgeFunction(p, ip, q, iq);
-    float v = EdgeFunction(q, iq, c, -1);
-    float w = EdgeFunction(c, -1, p, ip);
+    float u = EdgeFunction(p, q);
+    float v = -Spoke(c, q);
+    float w = Spoke(c, p);
     bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
     float det = u + v + w;
     if (inside && det != 0.0 && (det > 0.0 ? -1 : 1) == direction)
@@ -41,7 +39,6 @@ float FanEntryAfter(uint f, int direction, float tMin, float prevT, uint prevFac
       }
     }
     p = q;
-    ip = iq;
   }
   return best;
 }

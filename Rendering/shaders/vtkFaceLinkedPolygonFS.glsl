@@ -268,24 +268,27 @@ vec3 WatertightTransform(vec3 p)
     gRayShear.z * q[gRayAxes.z]);
 }
 
-// Whether a comes first on the edge (a, b) (Watertight.h: EdgeFirst): a
-// fan's centre (id -1) first, else the point lexicographically lower in the
-// ray's frame. The order needs no id: any id >= 0 serves for a point.
-bool EdgeFirst(vec3 a, int ia, vec3 b, int ib)
+// Whether point a comes first on the edge (a, b) (Watertight.h:
+// EdgeFirst): the lexicographically lower point in the ray's frame.
+bool EdgeFirst(vec3 a, vec3 b)
 {
-  if (ia < 0 || ib < 0)
-  {
-    return ia < 0 && ib >= 0;
-  }
   return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
 }
 
-// The edge function of the directed edge a -> b, evaluated from the edge's
-// first point and negated for the other direction: the two triangles of an
-// edge see one value, whatever the compiler fuses (Watertight.h says why).
-float EdgeFunction(vec3 a, int ia, vec3 b, int ib)
+// The edge function of the directed edge a -> b between two points,
+// evaluated from the edge's first point and negated for the other
+// direction: the two triangles of an edge see one value, whatever the
+// compiler fuses (Watertight.h says why).
+float EdgeFunction(vec3 a, vec3 b)
 {
-  return EdgeFirst(a, ia, b, ib) ? b.x * a.y - b.y * a.x : -(a.x * b.y - a.y * b.x);
+  return EdgeFirst(a, b) ? b.x * a.y - b.y * a.x : -(a.x * b.y - a.y * b.x);
+}
+
+// The edge function of a fan's spoke centre c -> p: the centre comes first
+// on its spokes (p -> c is its negation).
+float Spoke(vec3 c, vec3 p)
+{
+  return p.x * c.y - p.y * c.x;
 }
 
 // The crossing of the ray with a fanned face (walk::FanCrossing).
@@ -311,12 +314,12 @@ struct FanTriangleHit
 
 // CrossFanAhead's test of the triangle (centre c, p, q), with the spokes'
 // edge functions it shares with its neighbours.
-FanTriangleHit FanTriangleAhead(vec3 c, vec3 p, int ip, vec3 q, int iq, float spokeP, float spokeQ,
+FanTriangleHit FanTriangleAhead(vec3 c, vec3 p, vec3 q, float spokeP, float spokeQ,
   int direction, float tFrom)
 {
-  float u = EdgeFunction(p, ip, q, iq);
-  float v = -spokeQ; // EdgeFunction(q, iq, c, -1)
-  float w = spokeP;  // EdgeFunction(c, -1, p, ip)
+  float u = EdgeFunction(p, q);
+  float v = -spokeQ; // q -> c
+  float w = spokeP;  // c -> p
   bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
   float det = u + v + w;
   float T = (u * c.z + v * p.z + w * q.z) / det;
@@ -328,13 +331,13 @@ FanTriangleHit FanTriangleAhead(vec3 c, vec3 p, int ip, vec3 q, int iq, float sp
 // One triangle (centre c, p, q) of a fan: keeps its crossing in `ahead`
 // (nearest at or after tFrom) or `behind` (farthest before it) when the
 // orientation is `direction`. k: the polygon vertex of p.
-void FanTriangle(vec3 c, vec3 p, int ip, vec3 q, int iq, uint k, int direction, float tFrom,
+void FanTriangle(vec3 c, vec3 p, vec3 q, uint k, int direction, float tFrom,
   inout FanCrossing ahead, inout FanCrossing behind)
 {
   // Woop et al.'s test of the triangle (centre, p, q).
-  float u = EdgeFunction(p, ip, q, iq);
-  float v = EdgeFunction(q, iq, c, -1);
-  float w = EdgeFunction(c, -1, p, ip);
+  float u = EdgeFunction(p, q);
+  float v = -Spoke(c, q);
+  float w = Spoke(c, p);
   bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
   float det = u + v + w;
   if (inside && det != 0.0)
@@ -373,25 +376,20 @@ FanCrossing CrossFan(uint f, int direction, float tFrom)
   uint b = VertexBegin(f), e = VertexEnd(f);
   vec3 c = WatertightTransform(FanCentre(f));
   vec3 p = WatertightTransform(VertexPoint(b));
-  int ip = int(VertexPointId(b));
   for (uint k = b; k < e; k += 2u)
   {
     ++gLoopIterations;
     uint k1 = k + 1u < e ? k + 1u : b;
     vec3 q = WatertightTransform(VertexPoint(k1));
-    int iq = int(VertexPointId(k1));
-    FanTriangle(c, p, ip, q, iq, k, direction, tFrom, ahead, behind);
+    FanTriangle(c, p, q, k, direction, tFrom, ahead, behind);
     if (k + 1u < e)
     {
       uint k2 = k + 2u < e ? k + 2u : b;
       vec3 r = WatertightTransform(VertexPoint(k2));
-      int ir = int(VertexPointId(k2));
-      FanTriangle(c, q, iq, r, ir, k + 1u, direction, tFrom, ahead, behind);
+      FanTriangle(c, q, r, k + 1u, direction, tFrom, ahead, behind);
       q = r;
-      iq = ir;
     }
     p = q;
-    ip = iq;
   }
   return ahead.Hit ? ahead : behind;
 }
@@ -411,7 +409,7 @@ vec4 FanVertex(uint k)
 // (Walker::Exit takes a fan only ahead): the same triangles in the same
 // order, so the same crossing, without the slot for one behind. Each spoke
 // (centre to vertex) is shared by two triangles and evaluated once: the
-// value EdgeFunction would give both of them, negated for one. On llvmpipe
+// value Spoke gives both of them, negated for one. On llvmpipe
 // both sides of every branch run, so what is not computed at all is what
 // is saved; this is the walk's most frequent loop. `scalar`: FanScalar of
 // the crossing, from the point scalars the loop fetches with the points
@@ -439,13 +437,10 @@ FanCrossing CrossFanAhead(uint f, vec4 record, int direction, float tFrom, out f
   vec3 c = WatertightTransform(record.xyz);
   vec4 pb = FanVertex(b);
   vec3 p = WatertightTransform(pb.xyz);
-  int ip = 0; // the edge order needs no ids (EdgeFirst)
   vec3 p0 = p;
-  int ip0 = ip;
   float sum = pb.w, sp = pb.w; // the scalars' sum, vertex k's scalar
   float sk = 0.0, sk1 = 0.0;   // the crossed triangle's vertex scalars
-  // EdgeFunction(c, -1, p, ip): the centre comes first on its spokes.
-  float first = p.x * c.y - p.y * c.x;
+  float first = Spoke(c, p);
   float spokeP = first;
   // The triangles (centre, k, k + 1) up to the last vertex, then the one
   // that closes the fan back to vertex b, outside the loop: it needs no
@@ -455,10 +450,9 @@ FanCrossing CrossFanAhead(uint f, vec4 record, int direction, float tFrom, out f
     ++gLoopIterations;
     vec4 qs = FanVertex(k + 1u);
     vec3 q = WatertightTransform(qs.xyz);
-    int iq = 0;
-    float spokeQ = q.x * c.y - q.y * c.x;
+    float spokeQ = Spoke(c, q);
     sum += qs.w;
-    FanTriangleHit h = FanTriangleAhead(c, p, ip, q, iq, spokeP, spokeQ, direction, tFrom);
+    FanTriangleHit h = FanTriangleAhead(c, p, q, spokeP, spokeQ, direction, tFrom);
     crossedBack = crossedBack || h.Back;
     if (h.Along && (!ahead.Hit || h.T < ahead.T))
     {
@@ -469,11 +463,10 @@ FanCrossing CrossFanAhead(uint f, vec4 record, int direction, float tFrom, out f
       sk1 = qs.w;
     }
     p = q;
-    ip = iq;
     spokeP = spokeQ;
     sp = qs.w;
   }
-  FanTriangleHit h = FanTriangleAhead(c, p, ip, p0, ip0, spokeP, first, direction, tFrom);
+  FanTriangleHit h = FanTriangleAhead(c, p, p0, spokeP, first, direction, tFrom);
   crossedBack = crossedBack || h.Back;
   if (h.Along && (!ahead.Hit || h.T < ahead.T))
   {
@@ -509,21 +502,18 @@ bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
     return false;
   }
   vec3 a = WatertightTransform(VertexPoint(b));
-  int ia = int(VertexPointId(b));
   vec3 p = WatertightTransform(VertexPoint(b + 1u));
-  int ip = int(VertexPointId(b + 1u));
   int winding = 0;
   float zLo = min(a.z, p.z), zHi = max(a.z, p.z); // the vertices' t range
   for (uint k = b + 1u; k + 1u < e; ++k)
   {
     ++gLoopIterations;
     vec3 q = WatertightTransform(VertexPoint(k + 1u));
-    int iq = int(VertexPointId(k + 1u));
     zLo = min(zLo, q.z);
     zHi = max(zHi, q.z);
-    float u = EdgeFunction(p, ip, q, iq);
-    float v = EdgeFunction(q, iq, a, ia);
-    float w = EdgeFunction(a, ia, p, ip);
+    float u = EdgeFunction(p, q);
+    float v = EdgeFunction(q, a);
+    float w = EdgeFunction(a, p);
     bool inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
     float det = u + v + w;
     if (inside && det != 0.0)
@@ -532,7 +522,6 @@ bool CrossPlanarFace(uint f, vec3 origin, vec3 dir, int direction, out float t)
       gCrossingOnEdge = gCrossingOnEdge || u == 0.0 || v == 0.0 || w == 0.0;
     }
     p = q;
-    ip = iq;
   }
   vec4 pl = texelFetch(uFacePlanes, int(f));
   float denom = dot(pl.xyz, dir);
